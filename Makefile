@@ -1,0 +1,35 @@
+# gvio: `make demo` and `make test` do everything on a fresh Debian machine.
+BUILD_DIR ?= build
+JOBS ?= $(shell nproc)
+CMAKE_FLAGS ?= -DCMAKE_BUILD_TYPE=Release
+
+.PHONY: setup configure build test demo bench asan clean format
+
+setup:
+	@bash scripts/setup.sh
+
+configure: setup
+	@cmake -S . -B $(BUILD_DIR) $(CMAKE_FLAGS) > $(BUILD_DIR).configure.log 2>&1 || (cat $(BUILD_DIR).configure.log; exit 1)
+
+build: configure
+	@cmake --build $(BUILD_DIR) -j $(JOBS)
+
+test: build
+	@cd $(BUILD_DIR) && ctest --output-on-failure -j $(JOBS)
+
+demo: build
+	@$(BUILD_DIR)/bin/gvio demo
+
+bench: build
+	@bash bench/run_benchmarks.sh $(BUILD_DIR)
+
+asan: setup
+	@cmake --preset debug-asan > /dev/null
+	@cmake --build --preset debug-asan -j $(JOBS)
+	@ctest --preset debug-asan -j $(JOBS)
+
+format:
+	@find gvio apps bench -name '*.cpp' -o -name '*.hpp' | xargs clang-format -i
+
+clean:
+	@rm -rf $(BUILD_DIR) build-asan $(BUILD_DIR).configure.log

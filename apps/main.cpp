@@ -1,0 +1,26 @@
+// gvio: stereo visual-inertial odometry. One subcommand per file (cmd_*.cpp).
+#include <cstdio>
+#include <exception>
+
+#include "apps/commands.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{"gvio: geometry-verified stereo visual-inertial odometry"};
+  app.require_subcommand(1);
+  gvio::cli::ExitCode rc;
+  gvio::cli::addSim(app, &rc);
+  gvio::cli::addRun(app, &rc);
+  gvio::cli::addEval(app, &rc);
+  gvio::cli::addFrontend(app, &rc);
+  gvio::cli::addBench(app, &rc);
+  gvio::cli::addDemo(app, &rc);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "gvio: error: %s\n", e.what());
+    return 1;
+  }
+  return rc.value;
+}

@@ -1,0 +1,13 @@
+# Google Benchmark micro-benchmarks: every bench_*.cpp is one binary in build/bin.
+file(GLOB bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench_*.cpp)
+foreach(src ${bench_sources})
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src})
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
+  foreach(module core io eval sim frontend backend mapping pipeline)
+    if(TARGET gvio_${module})
+      target_link_libraries(${name} PRIVATE gvio_${module})
+    endif()
+  endforeach()
+  target_link_libraries(${name} PRIVATE benchmark::benchmark)
+endforeach()
