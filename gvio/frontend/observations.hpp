@@ -1,0 +1,41 @@
+#pragma once
+// The front-end's output, the back-end's visual input: per frame, every tracked feature with
+// its left (and optional right) pixel observation and their 2x2 covariances (px^2).
+// Paper eq. 1-3 and 8: KLT observations carry Sigma_obs; learned/dense right matches carry
+// Sigma_pro = Sigma_obs + lambda * sigma_hat^2 * I.
+#include <cstdint>
+#include <vector>
+
+#include "gvio/core/lie.hpp"
+#include "gvio/core/time.hpp"
+
+namespace gvio {
+
+// Where the right-image observation came from.
+enum class StereoSource : uint8_t {
+  kNone = 0,      // no right observation
+  kTemporal = 1,  // tracked frame to frame in the right stream (KLT)
+  kKlt = 2,       // new left feature matched left->right by KLT
+  kDense = 3,     // classical dense matcher (DIS flow)
+  kLearned = 4,   // SEA-RAFT
+};
+
+struct FeatureObservation {
+  int64_t id = -1;         // stable across frames while tracked
+  int track_length = 1;    // frames this feature has been tracked in the left stream
+  Vec2 uv_left = Vec2::Zero();
+  Mat2 cov_left = Mat2::Identity();
+  bool has_right = false;
+  Vec2 uv_right = Vec2::Zero();
+  Mat2 cov_right = Mat2::Identity();
+  StereoSource right_source = StereoSource::kNone;
+  double uncertainty = -1.0;  // normalized sigma_hat in [0,1] of the right match; -1 if none
+};
+
+struct FrameObservations {
+  TimeNs t = 0;
+  int frame_index = 0;
+  std::vector<FeatureObservation> features;
+};
+
+}  // namespace gvio
