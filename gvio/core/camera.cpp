@@ -22,6 +22,12 @@ PinholeRadtan::PinholeRadtan(int w, int h, const std::vector<double>& k,
   if (d.size() > 4) throw std::invalid_argument("radtan distortion has at most 4 coefficients");
   fx_ = k[0], fy_ = k[1], cx_ = k[2], cy_ = k[3];
   k1_ = at(d, 0), k2_ = at(d, 1), p1_ = at(d, 2), p2_ = at(d, 3);
+  for (double s = 1e-3; s < 1e4; s *= 1.01) {
+    if (1.0 + 3.0 * k1_ * s + 5.0 * k2_ * s * s <= 0.0) {
+      r2_max_ = s / 1.01;
+      break;
+    }
+  }
 }
 
 std::vector<double> PinholeRadtan::params() const {
@@ -57,7 +63,7 @@ bool PinholeRadtan::undistort(const Vec2& xd, Vec2* xn) const {
     x -= D.inverse() * r;
     if (!x.allFinite() || x.squaredNorm() > 1e6) return false;
   }
-  if ((distort(x) - xd).norm() > 1e-9) return false;
+  if ((distort(x) - xd).norm() > 1e-9 || x.squaredNorm() > r2_max_) return false;
   *xn = x;
   return true;
 }
@@ -66,6 +72,7 @@ bool PinholeRadtan::project(const Vec3& p, Vec2* uv, Mat23* J) const {
   if (p.z() < kMinDepth) return false;
   const double iz = 1.0 / p.z();
   const Vec2 xn(p.x() * iz, p.y() * iz);
+  if (xn.squaredNorm() > r2_max_) return false;
   Mat2 D;
   const Vec2 xd = distort(xn, J ? &D : nullptr);
   *uv = Vec2(fx_ * xd.x() + cx_, fy_ * xd.y() + cy_);
@@ -107,7 +114,7 @@ bool KannalaBrandt::project(const Vec3& p, Vec2* uv, Mat23* J) const {
   const double r2 = p.x() * p.x() + p.y() * p.y();
   const double r = std::sqrt(r2);
   const double theta = std::atan2(r, p.z());
-  if (theta > M_PI * 0.5 + 0.3) return false;  // far behind the image plane
+  if (theta > M_PI - 1e-6) return false;  // straight behind: no defined direction
   const double t2 = theta * theta;
   const double d =
       theta * (1.0 + t2 * (k_[0] + t2 * (k_[1] + t2 * (k_[2] + t2 * k_[3]))));

@@ -62,6 +62,10 @@ class PinholeRadtan final : public CameraModel {
 
  private:
   double fx_, fy_, cx_, cy_, k1_, k2_, p1_, p2_;
+  // Squared normalized radius where the radial distortion stops being monotonic (its
+  // derivative 1 + 3 k1 r^2 + 5 k2 r^4 reaches 0). Beyond it the model folds back onto the
+  // image: such points are not projected and such inverses are rejected.
+  double r2_max_ = 1e12;
 };
 
 // Kannala-Brandt / equidistant fisheye (k1..k4), as TUM-VI's Kalibr "equidistant" model.

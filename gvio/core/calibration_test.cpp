@@ -1,0 +1,116 @@
+#include "gvio/core/calibration.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+namespace gvio {
+namespace {
+
+const std::string kShared = GVIO_SHARED_DIR;
+const std::string kMav0 = kShared + "/fixtures/euroc/V1_01_static95/mav0";
+
+// Published EuRoC values (V1_01 sensor.yaml).
+TEST(Calibration, ReadsEurocSensorYaml) {
+  const RigCalibration rig = readEurocCalibration(kMav0);
+  const auto p0 = rig.stereo.camera(0).params();
+  EXPECT_EQ(rig.stereo.camera(0).width(), 752);
+  EXPECT_EQ(rig.stereo.camera(0).height(), 480);
+  EXPECT_DOUBLE_EQ(p0[0], 458.654);
+  EXPECT_DOUBLE_EQ(p0[3], 248.375);
+  EXPECT_DOUBLE_EQ(p0[4], -0.28340811);
+  EXPECT_DOUBLE_EQ(p0[7], 1.76187114e-05);
+  EXPECT_DOUBLE_EQ(rig.stereo.camera(1).params()[2], 379.999);
+  EXPECT_NEAR(rig.stereo.T_b_c(0).translation().x(), -0.0216401454975, 1e-12);
+  EXPECT_NEAR(rig.stereo.T_b_c(1).translation().y(), 0.0453689425024, 1e-12);
+  EXPECT_DOUBLE_EQ(rig.imu.gyro_noise_density, 1.6968e-04);
+  EXPECT_DOUBLE_EQ(rig.imu.accel_random_walk, 3.0e-3);
+  EXPECT_DOUBLE_EQ(rig.imu.rate_hz, 200.0);
+  EXPECT_DOUBLE_EQ(rig.stereo.rate_hz(), 20.0);
+  // EuRoC's baseline is about 11 cm.
+  EXPECT_NEAR(rig.stereo.baseline(), 0.110, 0.001);
+  // The built-in rig is the same calibration.
+  const RigCalibration builtin = eurocRig();
+  EXPECT_LT((builtin.stereo.T_c1_c0().matrix() - rig.stereo.T_c1_c0().matrix()).norm(), 1e-9);
+}
+
+TEST(Calibration, KalibrCamchainAgreesWithSensorYaml) {
+  const StereoCalibration k = readKalibrCamchain(kShared + "/fixtures/calib/euroc_mav/kalibr_imucam_chain.yaml");
+  const RigCalibration e = readEurocCalibration(kMav0);
+  EXPECT_LT((k.T_b_c(0).matrix() - e.stereo.T_b_c(0).matrix()).norm(), 1e-9);
+  EXPECT_LT((k.T_b_c(1).matrix() - e.stereo.T_b_c(1).matrix()).norm(), 1e-9);
+  const ImuCalibration imu = readKalibrImu(kShared + "/fixtures/calib/euroc_mav/kalibr_imu_chain.yaml");
+  EXPECT_DOUBLE_EQ(imu.gyro_random_walk, 1.9393e-05);
+  EXPECT_DOUBLE_EQ(imu.rate_hz, 200.0);
+}
+
+TEST(Calibration, KalibrTumViUsesImuToCameraTransforms) {
+  const StereoCalibration k = readKalibrCamchain(kShared + "/fixtures/calib/tum_vi/kalibr_imucam_chain.yaml");
+  EXPECT_EQ(k.camera(0).type(), "kannala-brandt");
+  EXPECT_EQ(k.camera(0).width(), 512);
+  // T_cam_imu row 0 translation is 0.0473 (IMU in camera): the inverse is camera in IMU.
+  Mat4 T_c_i;
+  T_c_i << -0.9995250378696743, 0.029615343885863205, -0.008522328211654736, 0.04727988224914392,
+      0.0075019185074052044, -0.03439736061393144, -0.9993800792498829, -0.047443232143367084,
+      -0.02989013031643309, -0.998969345370175, 0.03415885127385616, -0.0681999605066297, 0, 0, 0, 1;
+  EXPECT_LT((k.T_b_c(0).matrix() - T_c_i.inverse()).norm(), 1e-6);
+  // TUM-VI stereo baseline is about 10 cm.
+  EXPECT_NEAR(k.baseline(), 0.101, 0.002);
+}
+
+// A point seen by both cameras satisfies z_l^T E z_r = 0 with the unit bearings.
+TEST(Calibration, EssentialMatrixAnnihilatesTrueCorrespondences) {
+  const RigCalibration rig = eurocRig();
+  const Mat3 E = rig.stereo.essential();
+  const SE3 T_c1_c0 = rig.stereo.T_c1_c0();
+  for (double x : {-1.0, 0.0, 0.7})
+    for (double z : {0.5, 3.0, 20.0}) {
+      const Vec3 p0(x, 0.3, z);
+      const Vec3 zl = p0.normalized();
+      const Vec3 zr = (T_c1_c0 * p0).normalized();
+      EXPECT_LT(std::abs(zl.dot(E * zr)), 1e-12);
+      // A wrong match (shifted vertically) violates it.
+      const Vec3 wrong = (T_c1_c0 * p0 + Vec3(0, 0.05 * z, 0)).normalized();
+      EXPECT_GT(std::abs(zl.dot(E * wrong)), 1e-4);
+    }
+}
+
+TEST(Calibration, WriteReadRoundTrip) {
+  const RigCalibration rig = eurocRig();
+  const auto dir = std::filesystem::temp_directory_path() / "gvio_calib_rt";
+  for (const char* s : {"cam0", "cam1", "imu0"}) std::filesystem::create_directories(dir / s);
+  writeEurocCameraYaml((dir / "cam0/sensor.yaml").string(), rig.stereo.camera(0), rig.stereo.T_b_c(0), 20, "c0");
+  writeEurocCameraYaml((dir / "cam1/sensor.yaml").string(), rig.stereo.camera(1), rig.stereo.T_b_c(1), 20, "c1");
+  writeEurocImuYaml((dir / "imu0/sensor.yaml").string(), rig.imu);
+  const RigCalibration back = readEurocCalibration(dir.string());
+  EXPECT_LT((back.stereo.T_c1_c0().matrix() - rig.stereo.T_c1_c0().matrix()).norm(), 1e-9);
+  for (int i = 0; i < 8; ++i)
+    EXPECT_NEAR(back.stereo.camera(1).params()[i], rig.stereo.camera(1).params()[i], 1e-9);
+  EXPECT_NEAR(back.imu.accel_noise_density, rig.imu.accel_noise_density, 1e-12);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(Calibration, ErrorsNameFileAndField) {
+  const auto dir = std::filesystem::temp_directory_path() / "gvio_calib_bad";
+  std::filesystem::create_directories(dir);
+  const std::string path = (dir / "sensor.yaml").string();
+  std::ofstream(path) << "%YAML:1.0\nsensor_type: camera\nresolution: [752, 480]\n";
+  try {
+    readEurocCameraYaml(path, nullptr);
+    FAIL() << "expected an error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find(path), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("camera_model"), std::string::npos);
+  }
+  std::ofstream(path) << "camera_model: pinhole\ndistortion_model: radtan\nresolution: [752, 480]\n"
+                         "intrinsics: [1, 1, 1, 1]\ndistortion_coefficients: [0, 0, 0, 0]\n"
+                         "T_BS: {rows: 4, cols: 4, data: [2, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1]}\n";
+  EXPECT_THROW(readEurocCameraYaml(path, new SE3()), std::runtime_error);  // not a rotation
+  EXPECT_THROW(readEurocCalibration((dir / "nope").string()), std::runtime_error);
+  std::filesystem::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace gvio
