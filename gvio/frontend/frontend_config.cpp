@@ -1,0 +1,76 @@
+#include "gvio/frontend/frontend_config.hpp"
+
+namespace gvio {
+
+void bindFrontendConfig(ConfigSchema& s, FrontendConfig* c, const std::string& prefix) {
+  const std::string p = prefix.empty() ? "" : prefix + ".";
+  DetectorConfig& d = c->detector;
+  s.add(p + "detector.cell_px", &d.cell_px, "grid cell side (px) for FAST detection");
+  s.add(p + "detector.max_per_cell", &d.max_per_cell, "max features (tracked + new) per cell");
+  s.add(p + "detector.fast_threshold", &d.fast_threshold, "nominal FAST threshold per cell");
+  s.add(p + "detector.fast_threshold_min", &d.fast_threshold_min,
+        "lowest FAST threshold the per-cell adaptation may reach");
+  s.add(p + "detector.fast_threshold_step", &d.fast_threshold_step,
+        "threshold decrement per retry where a cell yields no corner");
+  s.add(p + "detector.mask_radius_px", &d.mask_radius_px,
+        "no new feature within this radius of an existing one (px)");
+  s.add(p + "detector.border_px", &d.border_px, "no feature closer than this to the border (px)");
+  s.add(p + "detector.max_features", &d.max_features, "cap on features per frame (0 = none)");
+
+  KltConfig& k = c->klt;
+  s.add(p + "klt.win_px", &k.win_px, "KLT window side (px)");
+  s.add(p + "klt.pyr_levels", &k.pyr_levels, "KLT pyramid levels above the base image");
+  s.add(p + "klt.max_iters", &k.max_iters, "KLT iterations per level");
+  s.add(p + "klt.eps", &k.eps, "KLT convergence threshold (px)");
+  s.add(p + "klt.fb_max_px", &k.fb_max_px, "forward-backward error limit (px)");
+  s.add(p + "klt.min_eig", &k.min_eig, "KLT minimum eigenvalue of the window's gradient matrix");
+
+  DenseConfig& n = c->dense;
+  s.addChoice(p + "dense.preset", &n.preset, {"ultrafast", "fast", "medium"},
+              "OpenCV DIS optical flow preset");
+  s.add(p + "dense.finest_scale", &n.finest_scale, "DIS finest scale (0 = full resolution)");
+  s.add(p + "dense.grad_desc_iters", &n.grad_desc_iters, "DIS gradient descent iterations");
+  s.add(p + "dense.var_refine_iters", &n.var_refine_iters,
+        "DIS variational refinement iterations (0 = off)");
+  s.add(p + "dense.fb_cap_px", &n.fb_cap_px,
+        "left-right consistency error is clamped here before min-max normalization (px)");
+  s.add(p + "dense.norm_eps", &n.norm_eps, "epsilon of the min-max normalization (paper eq. 6)");
+
+  StereoConfig& st = c->stereo;
+  s.addChoice(p + "stereo.matcher", &st.matcher, {"klt", "dense", "searaft"},
+              "stereo matcher: klt (S-KLT), dense (DIS flow), searaft (learned)");
+  s.add(p + "stereo.rematch_lost_right", &st.rematch_lost_right,
+        "also stereo-match features whose right track was lost");
+  s.add(p + "stereo.klt_init_depth_m", &st.klt_init_depth_m,
+        "KLT stereo initial guess: left ray at this depth projected right (0 = same pixel)");
+
+  TemporalConfig& t = c->temporal;
+  s.addChoice(p + "temporal.tracker", &t.tracker, {"klt", "dense"},
+              "temporal tracker on both streams: klt or dense (DIS flow)");
+  s.add(p + "temporal.use_rotation_prior", &t.use_rotation_prior,
+        "predict tracked positions from the gyro rotation prior when one is given");
+
+  VerifierConfig& v = c->verifier;
+  s.addChoice(p + "verifier.mode", &v.mode, {"none", "uncertainty", "uncertainty+epipolar"},
+              "stereo verification stages (paper eq. 7)");
+  s.add(p + "verifier.eps_net", &v.eps_net, "reject normalized uncertainty >= eps_net");
+  s.add(p + "verifier.eps_geo", &v.eps_geo,
+        "epipolar threshold on |z_l^T E z_r| (divided by |E z_r| when normalized: radians)");
+  s.add(p + "verifier.normalize_epipolar", &v.normalize_epipolar,
+        "divide the epipolar residual by |E z_r| (angle to the epipolar plane)");
+  s.add(p + "verifier.verify_temporal_right", &v.verify_temporal_right,
+        "also epipolar-check temporally tracked right observations every frame");
+  s.add(p + "verifier.depth_check", &v.depth_check, "reject triangulated depth out of range");
+  s.add(p + "verifier.min_depth_m", &v.min_depth_m, "depth range check: minimum (m)");
+  s.add(p + "verifier.max_depth_m", &v.max_depth_m, "depth range check: maximum (m)");
+
+  CovarianceConfig& cv = c->covariance;
+  s.add(p + "covariance.sigma_obs_px2", &cv.sigma_obs_px2,
+        "Sigma_obs: isotropic variance of KLT/detected observations (px^2)");
+  s.add(p + "covariance.lambda_px2", &cv.lambda_px2,
+        "lambda of Sigma_pro = Sigma_obs + lambda sigma_hat^2 I (px^2, paper eq. 8)");
+  s.add(p + "covariance.weighting", &cv.weighting,
+        "uncertainty-informed covariance for dense/learned matches (off: Sigma_obs)");
+}
+
+}  // namespace gvio

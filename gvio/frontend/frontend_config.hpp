@@ -1,0 +1,89 @@
+#pragma once
+// The front-end's one Config struct (DESIGN.md "One Config struct per module"). In-class
+// initializers are the defaults; bindFrontendConfig() exposes every field under dotted keys
+// ("frontend.detector.cell_px") with a doc string so presets and `--set` can change them.
+#include <string>
+
+#include "gvio/core/config.hpp"
+
+namespace gvio {
+
+// FAST corners on a grid of cells (paper eq. 2: new features z_l ~ N(z_l, Sigma_obs)).
+struct DetectorConfig {
+  int cell_px = 35;              // cell side in pixels
+  int max_per_cell = 2;          // at most this many features (tracked + new) per cell
+  int fast_threshold = 20;       // initial / nominal FAST intensity threshold per cell
+  int fast_threshold_min = 5;    // adaptive lowering stops here
+  int fast_threshold_step = 5;   // lowered by this much per retry where a cell yields nothing
+  int mask_radius_px = 10;       // no new feature within this radius of an existing one
+  int border_px = 8;             // no feature within this distance of the image border
+  int max_features = 0;          // global cap on features per frame (0 = none)
+};
+
+// Pyramidal Lucas-Kanade (paper eq. 1) for temporal tracking and for the S-KLT stereo matcher.
+struct KltConfig {
+  int win_px = 21;            // square window side
+  int pyr_levels = 3;         // pyramid levels above the base image
+  int max_iters = 30;
+  double eps = 0.01;          // iteration stops below this update (px)
+  double fb_max_px = 0.5;     // forward-backward error above which a track is dropped
+  double min_eig = 1e-4;      // OpenCV's minimum eigenvalue threshold (textureless windows)
+};
+
+// Classical dense matcher: OpenCV DIS optical flow, left->right plus right->left for the
+// left-right consistency error used as the uncertainty proxy.
+struct DenseConfig {
+  std::string preset = "medium";  // DIS preset: ultrafast | fast | medium
+  int finest_scale = 1;           // finest pyramid level DIS computes (0 = full resolution)
+  int grad_desc_iters = 25;       // gradient descent iterations per patch
+  int var_refine_iters = 5;       // variational refinement iterations (0 = off)
+  double fb_cap_px = 8.0;         // consistency error clamped here before normalization (eq. 6)
+  double norm_eps = 1e-6;         // epsilon of eq. 6
+};
+
+struct StereoConfig {
+  std::string matcher = "dense";     // klt | dense | searaft
+  bool rematch_lost_right = true;    // also match features whose right track was lost
+  double klt_init_depth_m = 4.0;     // KLT initial guess: the left ray at this depth (0 = same uv)
+};
+
+struct TemporalConfig {
+  std::string tracker = "klt";  // klt | dense
+  bool use_rotation_prior = true;  // predict uv by unproject-rotate-project when a prior is given
+};
+
+// Paper eq. 7: uncertainty gate sigma_hat < eps_net, then |z_l^T E z_r| <= eps_geo.
+struct VerifierConfig {
+  std::string mode = "uncertainty+epipolar";  // none | uncertainty | uncertainty+epipolar
+  double eps_net = 0.5;          // reject normalized uncertainty >= eps_net
+  double eps_geo = 0.005;        // epipolar threshold (rad when normalized; ~2.3 px at f=458)
+  bool normalize_epipolar = true;  // divide |z_l^T E z_r| by |E z_r| (angle to the epipolar plane)
+  bool verify_temporal_right = true;  // epipolar-check temporally tracked right observations
+  bool depth_check = true;       // triangulate and reject depth outside [min_depth, max_depth]
+  double min_depth_m = 0.1;
+  double max_depth_m = 100.0;
+};
+
+// Paper eq. 2, 3, 8: Sigma_obs for KLT, Sigma_pro = Sigma_obs + lambda sigma_hat^2 I otherwise.
+struct CovarianceConfig {
+  double sigma_obs_px2 = 1.0;   // isotropic KLT / detection variance (px^2)
+  double lambda_px2 = 16.0;     // scale of the uncertainty-informed term (px^2)
+  bool weighting = true;        // false: dense/learned observations also get Sigma_obs
+};
+
+struct FrontendConfig {
+  DetectorConfig detector;
+  KltConfig klt;
+  DenseConfig dense;
+  StereoConfig stereo;
+  TemporalConfig temporal;
+  VerifierConfig verifier;
+  CovarianceConfig covariance;
+};
+
+// Binds every field of *cfg under `prefix` (e.g. "frontend.klt.win_px"). The pointers stay
+// valid as long as *cfg lives.
+void bindFrontendConfig(ConfigSchema& schema, FrontendConfig* cfg,
+                        const std::string& prefix = "frontend");
+
+}  // namespace gvio

@@ -1,0 +1,67 @@
+#include "gvio/frontend/klt_tracker.hpp"
+
+#include <opencv2/video/tracking.hpp>
+
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+namespace gvio {
+
+Pyramid buildPyramid(const cv::Mat& img, const KltConfig& cfg) {
+  if (img.empty() || img.type() != CV_8UC1)
+    throw std::invalid_argument("buildPyramid: expected a non-empty CV_8UC1 image");
+  Pyramid pyr;
+  cv::buildOpticalFlowPyramid(img, pyr, cv::Size(cfg.win_px, cfg.win_px), cfg.pyr_levels,
+                              /*withDerivatives=*/true);
+  return pyr;
+}
+
+KltResult trackKlt(const Pyramid& from, const Pyramid& to, const std::vector<cv::Point2f>& pts,
+                   const std::vector<cv::Point2f>* init, const KltConfig& cfg, double border) {
+  KltResult r;
+  const size_t n = pts.size();
+  r.ok.assign(n, 0);
+  r.fb_err.assign(n, std::numeric_limits<float>::infinity());
+  if (n == 0) return r;
+  if (from.empty() || to.empty()) throw std::invalid_argument("trackKlt: empty pyramid");
+  const cv::Size win(cfg.win_px, cfg.win_px);
+  const cv::TermCriteria term(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, cfg.max_iters,
+                              cfg.eps);
+  int flags = 0;
+  if (init) {
+    if (init->size() != n) throw std::invalid_argument("trackKlt: init size mismatch");
+    r.pts = *init;
+    flags = cv::OPTFLOW_USE_INITIAL_FLOW;
+  }
+  std::vector<uint8_t> st_fw, st_bw;
+  std::vector<float> err;
+  cv::calcOpticalFlowPyrLK(from, to, pts, r.pts, st_fw, err, win, cfg.pyr_levels, term, flags,
+                           cfg.min_eig);
+  // Backward pass from the result, starting at the original points (they are the answer
+  // when the track is right, so this converges fast and makes the check tight).
+  std::vector<cv::Point2f> back = pts;
+  cv::calcOpticalFlowPyrLK(to, from, r.pts, back, st_bw, err, win, cfg.pyr_levels, term,
+                           cv::OPTFLOW_USE_INITIAL_FLOW, cfg.min_eig);
+  const cv::Mat& base = to[0];
+  const double w = base.cols, h = base.rows;
+  for (size_t i = 0; i < n; ++i) {
+    if (!st_fw[i] || !st_bw[i]) continue;
+    const cv::Point2f d = back[i] - pts[i];
+    r.fb_err[i] = std::sqrt(d.x * d.x + d.y * d.y);
+    const cv::Point2f& p = r.pts[i];
+    const bool inside = p.x >= border && p.y >= border && p.x <= w - 1 - border &&
+                        p.y <= h - 1 - border;
+    r.ok[i] = inside && r.fb_err[i] <= cfg.fb_max_px;
+  }
+  return r;
+}
+
+bool predictRotated(const CameraModel& cam, const Mat3& R_ck_ckm1, const Vec2& uv_km1,
+                    Vec2* uv_k) {
+  Vec3 z;
+  if (!cam.unproject(uv_km1, &z)) return false;
+  return cam.project(R_ck_ckm1 * z, uv_k);
+}
+
+}  // namespace gvio

@@ -1,0 +1,89 @@
+#pragma once
+// One interface for left->right stereo correspondence (paper eq. 3): given a stereo pair and
+// left feature positions, return right positions, a normalized uncertainty in [0,1] per point
+// (when the matcher has one) and validity. Implementations: S-KLT (pyramidal LK), DIS dense
+// flow (the default without learned weights) and SEA-RAFT (gvio/learned, through a factory
+// that the pipeline hands in: the frontend never depends on LibTorch).
+#include <opencv2/core.hpp>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "gvio/core/calibration.hpp"
+#include "gvio/frontend/dis_flow.hpp"
+#include "gvio/frontend/frontend_config.hpp"
+#include "gvio/frontend/klt_tracker.hpp"
+#include "gvio/frontend/observations.hpp"
+
+namespace gvio {
+
+struct StereoImages {
+  cv::Mat left;   // CV_8UC1
+  cv::Mat right;  // CV_8UC1
+  // Optional pyramids of the same images (buildPyramid), reused by KLT matchers.
+  const Pyramid* left_pyr = nullptr;
+  const Pyramid* right_pyr = nullptr;
+};
+
+struct StereoMatches {
+  std::vector<Vec2> uv_right;
+  std::vector<double> uncertainty;  // normalized sigma_hat in [0,1]; empty if the matcher has none
+  std::vector<uint8_t> valid;
+};
+
+class StereoMatcher {
+ public:
+  virtual ~StereoMatcher() = default;
+  virtual std::string name() const = 0;        // "klt", "dense", "searaft"
+  virtual StereoSource source() const = 0;     // stored with each observation
+  virtual bool hasUncertainty() const = 0;
+  virtual StereoMatches match(const StereoImages& images, const std::vector<Vec2>& uv_left) = 0;
+};
+
+// S-KLT: pyramidal LK left->right with the forward-backward check. The initial guess is the
+// left ray at `init_depth_m` projected into the right camera (0: the same pixel).
+class KltStereoMatcher final : public StereoMatcher {
+ public:
+  KltStereoMatcher(const KltConfig& cfg, const StereoCalibration& calib, double init_depth_m);
+  std::string name() const override { return "klt"; }
+  StereoSource source() const override { return StereoSource::kKlt; }
+  bool hasUncertainty() const override { return false; }
+  StereoMatches match(const StereoImages& images, const std::vector<Vec2>& uv_left) override;
+
+ private:
+  KltConfig cfg_;
+  StereoCalibration calib_;
+  double init_depth_m_;
+};
+
+// DIS dense flow left->right, sampled at the features (eq. 4); uncertainty = left-right
+// consistency error, min-max normalized over the image (eq. 6) and sampled the same way.
+class DenseStereoMatcher final : public StereoMatcher {
+ public:
+  explicit DenseStereoMatcher(const DenseConfig& cfg) : flow_(cfg) {}
+  std::string name() const override { return "dense"; }
+  StereoSource source() const override { return StereoSource::kDense; }
+  bool hasUncertainty() const override { return true; }
+  StereoMatches match(const StereoImages& images, const std::vector<Vec2>& uv_left) override;
+  // The last dense outputs (for drawing and tests).
+  const cv::Mat& lastFlow() const { return last_flow_; }
+  const cv::Mat& lastSigmaHat() const { return last_sigma_hat_; }
+
+ private:
+  DisFlow flow_;
+  cv::Mat last_flow_, last_sigma_hat_;
+};
+
+// Builds the learned matcher; installed by the pipeline when gvio/learned and weights exist.
+using LearnedMatcherFactory =
+    std::function<std::unique_ptr<StereoMatcher>(const FrontendConfig&, const StereoCalibration&)>;
+
+// "klt" | "dense" | "searaft". "searaft" without a factory throws std::runtime_error
+// "SEA-RAFT matcher not built/weights not found ..."; unknown names throw invalid_argument.
+std::unique_ptr<StereoMatcher> makeStereoMatcher(const std::string& name,
+                                                 const FrontendConfig& cfg,
+                                                 const StereoCalibration& calib,
+                                                 const LearnedMatcherFactory& learned = {});
+
+}  // namespace gvio
