@@ -24,6 +24,8 @@ void bindFrontendConfig(ConfigSchema& s, FrontendConfig* c, const std::string& p
   s.add(p + "klt.eps", &k.eps, "KLT convergence threshold (px)");
   s.add(p + "klt.fb_max_px", &k.fb_max_px, "forward-backward error limit (px)");
   s.add(p + "klt.min_eig", &k.min_eig, "KLT minimum eigenvalue of the window's gradient matrix");
+  s.add(p + "klt.normalize_brightness", &k.normalize_brightness,
+        "scale each image to a fixed mean/std before KLT (global gain/offset invariance)");
 
   DenseConfig& n = c->dense;
   s.addChoice(p + "dense.preset", &n.preset, {"ultrafast", "fast", "medium"},

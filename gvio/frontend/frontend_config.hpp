@@ -28,6 +28,11 @@ struct KltConfig {
   double eps = 0.01;          // iteration stops below this update (px)
   double fb_max_px = 0.5;     // forward-backward error above which a track is dropped
   double min_eig = 1e-4;      // OpenCV's minimum eigenvalue threshold (textureless windows)
+  // LK assumes brightness constancy: scale each image to a fixed mean and standard deviation
+  // before building its pyramid, so global gain/offset changes (exposure, left/right
+  // difference) do not break the tracks. Off by default: a global statistic also moves when
+  // the content changes (occlusions, new scene parts), which biases otherwise good tracks.
+  bool normalize_brightness = false;
 };
 
 // Classical dense matcher: OpenCV DIS optical flow, left->right plus right->left for the

@@ -2,6 +2,7 @@
 
 #include <opencv2/video/tracking.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -12,7 +13,15 @@ Pyramid buildPyramid(const cv::Mat& img, const KltConfig& cfg) {
   if (img.empty() || img.type() != CV_8UC1)
     throw std::invalid_argument("buildPyramid: expected a non-empty CV_8UC1 image");
   Pyramid pyr;
-  cv::buildOpticalFlowPyramid(img, pyr, cv::Size(cfg.win_px, cfg.win_px), cfg.pyr_levels,
+  cv::Mat src = img;
+  if (cfg.normalize_brightness) {
+    // Affine map to mean 128, std 48: removes a global gain and offset between images.
+    cv::Scalar mean, stddev;
+    cv::meanStdDev(img, mean, stddev);
+    const double a = 48.0 / std::max(stddev[0], 1.0);
+    img.convertTo(src, CV_8UC1, a, 128.0 - a * mean[0]);
+  }
+  cv::buildOpticalFlowPyramid(src, pyr, cv::Size(cfg.win_px, cfg.win_px), cfg.pyr_levels,
                               /*withDerivatives=*/true);
   return pyr;
 }
