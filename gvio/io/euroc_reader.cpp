@@ -17,11 +17,13 @@ using text::where;
 namespace {
 
 void requireDir(const fs::path& p, const std::string& what) {
-  if (!fs::is_directory(p)) throw std::runtime_error(p.string() + ": missing folder (" + what + ")");
+  if (!fs::is_directory(p))
+    throw std::runtime_error(p.string() + ": missing folder (" + what + ")");
 }
 
 void requireFile(const fs::path& p, const std::string& what) {
-  if (!fs::is_regular_file(p)) throw std::runtime_error(p.string() + ": missing file (" + what + ")");
+  if (!fs::is_regular_file(p))
+    throw std::runtime_error(p.string() + ": missing file (" + what + ")");
 }
 
 // EuRoC CSVs start with a '#timestamp...' header of a known column count; anything else is
@@ -96,8 +98,8 @@ std::vector<EurocReader::CamRow> EurocReader::readCameraCsv(int cam) {
     if (line.empty()) continue;
     const std::vector<std::string> f = text::split(line, ',');
     if (f.size() != 2 || f[1].empty()) {
-      throw std::runtime_error(where(csv, line_no) + "expected 2 fields 'timestamp,filename', got '" +
-                               line + "'");
+      throw std::runtime_error(where(csv, line_no) +
+                               "expected 2 fields 'timestamp,filename', got '" + line + "'");
     }
     CamRow row{0, dir + "/data/" + f[1], line_no};
     if (!text::parseInt64(f[0], &row.t)) {

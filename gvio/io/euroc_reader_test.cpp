@@ -16,7 +16,8 @@ const std::string kFixture = std::string(GVIO_SHARED_DIR) + "/fixtures/euroc/V1_
 constexpr TimeNs kFirstFrame = 1403715273262142976LL;
 constexpr TimeNs kLastFrame = 1403715277962142976LL;
 
-bool contains(const std::vector<std::string>& v, const std::string& needle, size_t* count = nullptr) {
+bool contains(const std::vector<std::string>& v, const std::string& needle,
+              size_t* count = nullptr) {
   for (const std::string& s : v) {
     if (s.find(needle) != std::string::npos) {
       if (count) *count = std::stoul(s.substr(s.rfind(": ", s.find(" (first")) + 2));
@@ -93,7 +94,8 @@ class MiniDataset {
     for (const auto& r : imu_rows) f << r << "\n";
   }
   fs::path image(int cam, int k) const {
-    return mav0 / ("cam" + std::to_string(cam)) / "data" / (std::to_string(t0 + k * 50000000LL) + ".png");
+    return mav0 / ("cam" + std::to_string(cam)) / "data" /
+           (std::to_string(t0 + k * 50000000LL) + ".png");
   }
 
   const TimeNs t0 = 1000000000000LL;

@@ -25,8 +25,8 @@ void parseFinite(const std::vector<std::string>& f, size_t first, size_t n, doub
   for (size_t k = 0; k < n; ++k) {
     const std::string& s = f[first + k];
     if (!text::parseDouble(s, &out[k])) {
-      throw std::runtime_error(where(path, line) + "field " + std::to_string(first + k + 1) +
-                               " '" + s + "' is not a number");
+      throw std::runtime_error(where(path, line) + "field " + std::to_string(first + k + 1) + " '" +
+                               s + "' is not a number");
     }
     if (!std::isfinite(out[k])) {
       throw std::runtime_error(where(path, line) + "field " + std::to_string(first + k + 1) +
@@ -106,7 +106,8 @@ std::vector<StampedPose> readTumTrajectory(const std::string& path) {
     if (line.empty() || line[0] == '#') continue;
     const std::vector<std::string> f = text::splitWhitespace(line);
     if (f.size() != 8) {
-      throw std::runtime_error(where(path, line_no) + "expected 8 fields 't x y z qx qy qz qw', got " +
+      throw std::runtime_error(where(path, line_no) +
+                               "expected 8 fields 't x y z qx qy qz qw', got " +
                                std::to_string(f.size()));
     }
     StampedPose p;
@@ -137,9 +138,9 @@ std::vector<GroundTruthState> readEurocGroundTruth(const std::string& path) {
       columns = f.size();
       // t + p + q, optionally followed by v, b_g, b_a (three columns each).
       if (columns < 8 || columns > 17 || (columns - 8) % 3 != 0) {
-        throw std::runtime_error(where(path, line_no) + "expected 8, 11, 14 or 17 comma-separated " +
-                                 "columns (t[ns], p, q wxyz, [v, b_w, b_a]), got " +
-                                 std::to_string(columns));
+        throw std::runtime_error(
+            where(path, line_no) + "expected 8, 11, 14 or 17 comma-separated " +
+            "columns (t[ns], p, q wxyz, [v, b_w, b_a]), got " + std::to_string(columns));
       }
     } else if (f.size() != columns) {
       throw std::runtime_error(where(path, line_no) + "expected " + std::to_string(columns) +
