@@ -115,6 +115,11 @@ void legendEntry(std::ostringstream& s, double x, double y, const char* colour,
     << "\">" << escape(label) << "</text>\n";
 }
 
+void legendBox(std::ostringstream& s, double x, double y, double w, double h) {
+  s << "<rect x=\"" << x << "\" y=\"" << y << "\" width=\"" << w << "\" height=\"" << h
+    << "\" fill=\"white\" fill-opacity=\"0.85\" stroke=\"#bbbbbb\"/>\n";
+}
+
 // Equal-scale data ranges for the top view: the larger extent decides the scale.
 void equalAspect(Panel* p, double xmin, double xmax, double ymin, double ymax) {
   Range rx = padded(xmin, xmax), ry = padded(ymin, ymax);
@@ -189,6 +194,7 @@ void writeTrajectorySvg(const std::string& path, const std::vector<StampedPose>&
     s << "<circle cx=\"" << num(top.px(gx[0]), 2) << "\" cy=\"" << num(top.py(gy[0]), 2)
       << "\" r=\"4\" fill=\"none\" stroke=\"black\"/>\n";
   }
+  legendBox(s, top.x0 + 4, top.y0 + 4, 150, 58);
   legendEntry(s, top.x0 + 10, top.y0 + 20, kGtColour, "ground truth");
   legendEntry(s, top.x0 + 10, top.y0 + 38, kEstColour, "estimate (aligned)");
   s << "<text x=\"" << top.x0 + 10 << "\" y=\"" << top.y0 + 56 << "\">o start</text>\n";
@@ -201,6 +207,7 @@ void writeTrajectorySvg(const std::string& path, const std::vector<StampedPose>&
   s << "<line x1=\"" << err.x0 << "\" y1=\"" << num(yr, 2) << "\" x2=\"" << err.x0 + err.w
     << "\" y2=\"" << num(yr, 2) << "\" stroke=\"#1f77b4\" stroke-width=\"1.5\" "
     << "stroke-dasharray=\"6,4\"/>\n";
+  legendBox(s, err.x0 + 4, err.y0 + 4, 190, 58);
   legendEntry(s, err.x0 + 10, err.y0 + 20, kEstColour, "error");
   legendEntry(s, err.x0 + 10, err.y0 + 38, "#1f77b4", "RMSE " + num(st.rmse, 4) + " m", true);
   s << "<text x=\"" << err.x0 + 10 << "\" y=\"" << err.y0 + 56 << "\">" << st.count
