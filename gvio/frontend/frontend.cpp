@@ -267,7 +267,9 @@ void Frontend::matchStereo(const StereoFrame& frame, FrontendStats* st) {
   for (size_t i = 0; i < tracks_.size(); ++i) {
     const Track& tr = tracks_[i];
     const bool fresh = tr.length == 1;
-    if (tr.has_right || !(fresh || cfg_.stereo.rematch_lost_right)) continue;
+    const bool retry =
+        cfg_.stereo.rematch_lost_right && tr.stereo_fails < cfg_.stereo.max_rematch_tries;
+    if (tr.has_right || !(fresh || retry)) continue;
     idx.push_back(i);
     uv.push_back(tr.uv_l);
   }
@@ -293,7 +295,10 @@ void Frontend::matchStereo(const StereoFrame& frame, FrontendStats* st) {
     a.verdict = m.valid[k] ? verifier_.verify(tr.uv_l, a.uv_right, a.uncertainty, &a.residual)
                            : MatchVerdict::kInvalid;
     st->stereo.add(a.verdict);
-    if (a.verdict == MatchVerdict::kAccepted) {
+    if (a.verdict != MatchVerdict::kAccepted) {
+      ++tr.stereo_fails;
+    } else {
+      tr.stereo_fails = 0;
       tr.has_right = true;
       tr.uv_r = a.uv_right;
       tr.source = matcher_->source();

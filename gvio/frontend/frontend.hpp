@@ -87,6 +87,7 @@ class Frontend {
     Mat2 cov_r = Mat2::Identity();
     StereoSource source = StereoSource::kNone;
     double uncertainty = -1.0;
+    int stereo_fails = 0;  // consecutive frames whose stereo match of this feature failed
   };
 
   void checkImages(const StereoFrame& frame) const;

@@ -49,6 +49,7 @@ struct DenseConfig {
 struct StereoConfig {
   std::string matcher = "dense";     // klt | dense | searaft
   bool rematch_lost_right = true;    // also match features whose right track was lost
+  int max_rematch_tries = 3;         // consecutive failed stereo matches before giving up
   double klt_init_depth_m = 4.0;     // KLT initial guess: the left ray at this depth (0 = same uv)
 };
 
