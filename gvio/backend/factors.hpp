@@ -1,0 +1,111 @@
+#pragma once
+// Ceres cost functions of the sliding window, all with analytic Jacobians (computed in the
+// tangent space, lifted to the ambient pose parameters by poseLiftMatrix; see manifold.hpp).
+// Residuals are whitened: r = S e with S^T S = Sigma^-1.
+#include <memory>
+#include <vector>
+
+#include <ceres/sized_cost_function.h>
+#include <ceres/cost_function.h>
+
+#include "gvio/backend/manifold.hpp"
+#include "gvio/backend/preintegration.hpp"
+#include "gvio/core/camera.hpp"
+
+namespace gvio {
+
+// Upper-triangular S with S^T S = inverse(cov) (cov symmetric positive definite).
+template <int N>
+Eigen::Matrix<double, N, N> sqrtInformation(const Eigen::Matrix<double, N, N>& cov);
+
+// Preintegrated IMU factor between states i and j (Forster et al. eq. 45), residual order
+// (rotation, velocity, position), 9 dims. Parameters: pose_i (7), speed-bias_i (9),
+// pose_j (7), speed-bias_j (9). The bias of state i corrects the preintegration to first
+// order. Whitened by the preintegration covariance.
+class ImuFactor final : public ceres::SizedCostFunction<9, 7, 9, 7, 9> {
+ public:
+  ImuFactor(std::shared_ptr<const ImuPreintegrator> preint, const Vec3& gravity_w);
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override;
+  // Unwhitened residual (for tests and diagnostics).
+  Vec9 rawResidual(double const* const* parameters) const;
+
+ private:
+  std::shared_ptr<const ImuPreintegrator> preint_;
+  Vec3 g_w_;
+  Mat9 sqrt_info_;
+};
+
+// Bias random walk between states i and j: r = S [(b_g,j - b_g,i); (b_a,j - b_a,i)] with
+// Cov = diag(sigma_gw^2 dt, sigma_aw^2 dt). Parameters: speed-bias_i (9), speed-bias_j (9).
+class BiasRandomWalkFactor final : public ceres::SizedCostFunction<6, 9, 9> {
+ public:
+  BiasRandomWalkFactor(double gyro_random_walk, double accel_random_walk, double dt);
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override;
+
+ private:
+  Eigen::Matrix<double, 6, 1> sqrt_info_diag_;
+};
+
+// Landmark: inverse depth rho along the unit bearing f_h of its host frame's left camera.
+// Observation in camera `cam` (0 left, 1 right) of a target frame different from the host:
+//   q = rho * p_c = R_cb R_wt^T (R_wh (R_bc0 f + rho t_bc0) + rho (t_wh - t_wt)) + rho t_cb,
+//   r = S (pi(q) - z)        (pi is scale invariant, so the scaled point q projects as p_c).
+// Parameters: host pose (7), target pose (7), inverse depth (1).
+class ReprojectionFactor final : public ceres::SizedCostFunction<2, 7, 7, 1> {
+ public:
+  ReprojectionFactor(const CameraModel* camera, const SE3& T_b_c0, const SE3& T_b_c,
+                     const Vec3& bearing_h, const Vec2& uv, const Mat2& cov);
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override;
+
+ private:
+  const CameraModel* camera_;
+  SE3 T_b_c0_, T_c_b_;
+  Vec3 f_h_;
+  Vec2 z_;
+  Mat2 sqrt_info_;
+};
+
+// The host frame's own right-camera observation: q = R_c1c0 f + rho t_c1c0. Parameter:
+// inverse depth (1). Constrains depth through the stereo baseline.
+class StereoReprojectionFactor final : public ceres::SizedCostFunction<2, 1> {
+ public:
+  StereoReprojectionFactor(const CameraModel* camera_right, const SE3& T_c1_c0,
+                           const Vec3& bearing_h, const Vec2& uv, const Mat2& cov);
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override;
+
+ private:
+  const CameraModel* camera_;
+  SE3 T_c1_c0_;
+  Vec3 f_h_;
+  Vec2 z_;
+  Mat2 sqrt_info_;
+};
+
+// A linear(ized) prior on a set of pose / speed-bias blocks (paper eq. 11, first term):
+//   r = r_m + J_m (x (-) x_bar),
+// with J_m fixed at the linearization point x_bar (first-estimate Jacobians). `block_sizes`
+// holds the ambient size of each block (7 pose, 9 speed-bias); J_m has one column per tangent
+// dimension, blocks in the same order.
+class LinearPriorFactor final : public ceres::CostFunction {
+ public:
+  LinearPriorFactor(const std::vector<int>& block_sizes,
+                    const std::vector<std::vector<double>>& x_bar, const Eigen::VectorXd& r_m,
+                    const Eigen::MatrixXd& J_m);
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override;
+  // The tangent-space difference x (-) x_bar of all blocks, stacked.
+  Eigen::VectorXd delta(double const* const* parameters) const;
+
+ private:
+  std::vector<int> sizes_;
+  std::vector<int> offsets_;  // tangent offsets
+  std::vector<std::vector<double>> x_bar_;
+  Eigen::VectorXd r_m_;
+  Eigen::MatrixXd J_m_;
+};
+
+}  // namespace gvio
