@@ -18,7 +18,7 @@ namespace gvio::cli {
 namespace {
 
 struct EvalRequest {
-  std::string gt, est, align = "se3", json, plot, rpe_deltas;
+  std::string gt, est, align = "se3", association = "evo", json, plot, rpe_deltas;
   double max_dt = 0.01;
 };
 
@@ -37,8 +37,9 @@ std::vector<double> parseDeltas(const std::string& list) {
 
 void printSummary(const EvalRequest& q, const AteResult& r) {
   std::printf("gvio eval: %s vs %s\n", q.est.c_str(), q.gt.c_str());
-  std::printf("  matched   %zu of %zu estimated poses (ground truth: %zu), max_dt %.4f s\n",
-              r.matched, r.est_poses, r.gt_poses, r.max_dt_s);
+  std::printf(
+      "  matched   %zu of %zu estimated poses (ground truth: %zu), max_dt %.4f s, %s rule\n",
+      r.matched, r.est_poses, r.gt_poses, r.max_dt_s, associationRuleName(r.association).c_str());
   std::printf("  align     %s, scale %.6f\n", alignmentName(r.align).c_str(), r.T_gt_est.scale);
   const ErrorStats& e = r.trans_m;
   std::printf("  ATE [m]   rmse %.6f  mean %.6f  median %.6f  std %.6f  min %.6f  max %.6f\n",
@@ -58,6 +59,7 @@ void printSummary(const EvalRequest& q, const AteResult& r) {
 int runEval(const EvalRequest& q) {
   EvalOptions opt;
   opt.align = parseAlignment(q.align);
+  opt.association = parseAssociationRule(q.association);
   if (!(q.max_dt > 0) || !std::isfinite(q.max_dt)) {
     throw std::runtime_error("--max-dt must be a positive number of seconds");
   }
@@ -95,6 +97,9 @@ void addEval(CLI::App& app, ExitCode* rc) {
   cmd->add_option("--est", q->est, "estimate: TUM file or EuRoC CSV")->required();
   cmd->add_option("--align", q->align, "alignment: se3 (default), sim3 or none");
   cmd->add_option("--max-dt", q->max_dt, "association tolerance in seconds (default 0.01)");
+  cmd->add_option("--association", q->association,
+                  "evo (default: nearest stamp, as evo) or tum (greedy one-to-one, as TUM's "
+                  "evaluate_ate.py, which uses --max-dt 0.02)");
   cmd->add_option("--rpe-deltas", q->rpe_deltas,
                   "comma-separated travelled distances in metres for RPE, e.g. 1,2,5");
   cmd->add_option("--json", q->json, "write the results as JSON");

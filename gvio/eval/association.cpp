@@ -66,4 +66,42 @@ std::vector<PosePair> associateByTime(const std::vector<TimeNs>& gt, const std::
   return pairs;
 }
 
+std::vector<PosePair> associateGreedyUnique(const std::vector<TimeNs>& gt,
+                                            const std::vector<TimeNs>& est, TimeNs max_dt) {
+  struct Candidate {
+    TimeNs dt, t_gt, t_est;
+    size_t gt, est;
+  };
+  std::vector<size_t> order(est.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return est[a] < est[b]; });
+  std::vector<TimeNs> sorted(est.size());
+  for (size_t i = 0; i < order.size(); ++i) sorted[i] = est[order[i]];
+  std::vector<Candidate> cand;
+  for (size_t g = 0; g < gt.size(); ++g) {
+    // Every estimate stamp strictly inside (t - max_dt, t + max_dt).
+    auto it = std::upper_bound(sorted.begin(), sorted.end(), gt[g] - max_dt);
+    for (; it != sorted.end() && *it < gt[g] + max_dt; ++it) {
+      const size_t k = static_cast<size_t>(it - sorted.begin());
+      cand.push_back({std::llabs(*it - gt[g]), gt[g], *it, g, order[k]});
+    }
+  }
+  std::sort(cand.begin(), cand.end(), [](const Candidate& a, const Candidate& b) {
+    if (a.dt != b.dt) return a.dt < b.dt;
+    if (a.t_gt != b.t_gt) return a.t_gt < b.t_gt;
+    return a.t_est < b.t_est;
+  });
+  std::vector<PosePair> pairs;
+  std::vector<bool> gt_used(gt.size(), false), est_used(est.size(), false);
+  for (const Candidate& c : cand) {
+    if (gt_used[c.gt] || est_used[c.est]) continue;
+    gt_used[c.gt] = true;
+    est_used[c.est] = true;
+    pairs.push_back({c.gt, c.est});
+  }
+  std::sort(pairs.begin(), pairs.end(),
+            [&](const PosePair& a, const PosePair& b) { return gt[a.gt] < gt[b.gt]; });
+  return pairs;
+}
+
 }  // namespace gvio

@@ -21,4 +21,11 @@ struct PosePair {
 std::vector<PosePair> associateByTime(const std::vector<TimeNs>& gt, const std::vector<TimeNs>& est,
                                       TimeNs max_dt);
 
+// TUM RGB-D benchmark's rule (associate.py, used by evaluate_ate.py): all pairs with
+// |dt| < max_dt (strict), taken greedily by increasing |dt| (then gt stamp, then est stamp),
+// each pose used at most once. Pairs come sorted by ground-truth stamp. (associate.py keys
+// poses by stamp, so it would also collapse duplicate stamps; here they stay distinct.)
+std::vector<PosePair> associateGreedyUnique(const std::vector<TimeNs>& gt,
+                                            const std::vector<TimeNs>& est, TimeNs max_dt);
+
 }  // namespace gvio

@@ -53,5 +53,20 @@ TEST(Association, UnsortedAndDuplicateStampsBehaveLikeArgmin) {
   EXPECT_EQ(p[1].gt, 2u);
 }
 
+TEST(GreedyAssociation, OneToOneByIncreasingGapWithStrictTolerance) {
+  const std::vector<TimeNs> gt = {0, 10 * kMs, 20 * kMs};
+  // est 9 ms and 11 ms are both 1 ms from gt 10 ms: the earlier est stamp wins the tie, and
+  // 11 ms then has no free gt within 5 ms.
+  const std::vector<TimeNs> est = {11 * kMs, 9 * kMs, 25 * kMs};
+  const auto p = associateGreedyUnique(gt, est, 5 * kMs);
+  ASSERT_EQ(p.size(), 1u);  // 25 is exactly 5 ms from 20: strict '<' drops it
+  EXPECT_EQ(p[0].gt, 1u);
+  EXPECT_EQ(p[0].est, 1u);
+  const auto q = associateGreedyUnique(gt, est, 5 * kMs + 1);
+  ASSERT_EQ(q.size(), 2u);
+  EXPECT_EQ(q[1].gt, 2u);
+  EXPECT_EQ(q[1].est, 2u);
+}
+
 }  // namespace
 }  // namespace gvio

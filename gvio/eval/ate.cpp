@@ -39,6 +39,16 @@ std::string alignmentName(Alignment a) {
   return "?";
 }
 
+AssociationRule parseAssociationRule(const std::string& s) {
+  if (s == "evo") return AssociationRule::kEvo;
+  if (s == "tum") return AssociationRule::kTumGreedy;
+  throw std::invalid_argument("unknown association rule '" + s + "' (expected evo or tum)");
+}
+
+std::string associationRuleName(AssociationRule a) {
+  return a == AssociationRule::kEvo ? "evo" : "tum";
+}
+
 ErrorStats errorStats(std::vector<double> e) {
   ErrorStats s;
   s.count = e.size();
@@ -69,10 +79,14 @@ AteResult evaluateAte(const std::vector<StampedPose>& gt, const std::vector<Stam
   r.est_poses = est.size();
   r.max_dt_s = options.max_dt_s;
   r.align = options.align;
+  r.association = options.association;
   std::vector<TimeNs> tg(gt.size()), te(est.size());
   for (size_t i = 0; i < gt.size(); ++i) tg[i] = gt[i].t;
   for (size_t i = 0; i < est.size(); ++i) te[i] = est[i].t;
-  const std::vector<PosePair> pairs = associateByTime(tg, te, secToNs(options.max_dt_s));
+  const TimeNs max_dt = secToNs(options.max_dt_s);
+  const std::vector<PosePair> pairs = options.association == AssociationRule::kEvo
+                                          ? associateByTime(tg, te, max_dt)
+                                          : associateGreedyUnique(tg, te, max_dt);
   r.matched = pairs.size();
   if (pairs.size() < 3) {
     throw std::runtime_error("only " + std::to_string(pairs.size()) + " of " +

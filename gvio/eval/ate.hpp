@@ -16,8 +16,17 @@ enum class Alignment { kNone, kSe3, kSim3 };
 Alignment parseAlignment(const std::string& s);
 std::string alignmentName(Alignment a);
 
+enum class AssociationRule {
+  kEvo,        // associateByTime: nearest stamp, evo's rule (default)
+  kTumGreedy,  // associateGreedyUnique: TUM's associate.py / evaluate_ate.py
+};
+// "evo" | "tum"; throws std::invalid_argument otherwise.
+AssociationRule parseAssociationRule(const std::string& s);
+std::string associationRuleName(AssociationRule a);
+
 struct EvalOptions {
-  double max_dt_s = 0.01;  // association tolerance (evo's default)
+  double max_dt_s = 0.01;  // association tolerance (evo's default; TUM's script uses 0.02)
+  AssociationRule association = AssociationRule::kEvo;
   Alignment align = Alignment::kSe3;
   std::vector<double> rpe_deltas_m;  // empty: no RPE
 };
@@ -44,11 +53,12 @@ struct AteResult {
   size_t gt_poses = 0, est_poses = 0;
   size_t matched = 0;
   double max_dt_s = 0;
+  AssociationRule association = AssociationRule::kEvo;
   Alignment align = Alignment::kSe3;
   Sim3Transform T_gt_est;  // estimate frame -> ground-truth frame (identity for kNone)
   ErrorStats trans_m;      // position error after alignment
   ErrorStats rot_deg;      // orientation error after alignment
-  // Per matched pair, in association order (the shorter trajectory's order):
+  // Per matched pair, in association order (evo: the shorter trajectory's; tum: by gt time):
   std::vector<TimeNs> t;                 // estimate stamps
   std::vector<double> errors_m;          // position errors
   std::vector<StampedPose> gt_matched;   // ground-truth poses

@@ -139,6 +139,20 @@ TEST(Ate, AgreesWithEvoOnTumFr2Desk) {
               r.trans_m.max);
 }
 
+// The second independent check: TUM's evaluate_ate.py (greedy one-to-one pairs within
+// 0.02 s) reports RMSE 0.008144 m over 2223 pairs (fixture README).
+TEST(Ate, AgreesWithTumsEvaluateAteOnFr2Desk) {
+  const auto gt = readTrajectory(kFixtures + "/eval/tum_fr2_desk/fr2_desk_groundtruth.txt");
+  const auto est = readTrajectory(kFixtures + "/eval/tum_fr2_desk/fr2_desk_ORB.txt");
+  EvalOptions opt;
+  opt.association = AssociationRule::kTumGreedy;
+  opt.max_dt_s = 0.02;
+  const AteResult r = evaluateAte(gt, est, opt);
+  EXPECT_EQ(r.matched, 2223u);
+  EXPECT_NEAR(r.trans_m.rmse, 0.008144, 1e-5);
+  std::printf("fr2_desk (tum rule): matched %zu rmse %.9f\n", r.matched, r.trans_m.rmse);
+}
+
 TEST(Ate, EurocGroundTruthCsvAgainstItselfIsZero) {
   const auto gt =
       readTrajectory(kFixtures + "/euroc/V1_01_static95/mav0/state_groundtruth_estimate0/data.csv");

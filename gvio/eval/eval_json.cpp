@@ -30,6 +30,7 @@ nlohmann::json evalToJson(const AteResult& r) {
   j["gt_poses"] = r.gt_poses;
   j["est_poses"] = r.est_poses;
   j["max_dt_s"] = r.max_dt_s;
+  j["association"] = associationRuleName(r.association);
   j["align"] = alignmentName(r.align);
   j["scale"] = r.T_gt_est.scale;
   const Quat q(r.T_gt_est.R);
