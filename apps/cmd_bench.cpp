@@ -1,16 +1,185 @@
+// gvio bench --datasets LIST --configs LIST --runs N --out DIR
+// Every dataset x config, N runs each: a Table-I-like accuracy table (ATE per sequence,
+// failures marked, mean, success rate) and a Table-IV-like timing table, as markdown and CSV.
+#include <cmath>
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
 
 #include "apps/commands.hpp"
+#include "apps/run_common.hpp"
 
 namespace gvio::cli {
+namespace fs = std::filesystem;
 
-// Placeholder until the module behind it lands.
+namespace {
+
+struct BenchConfig {
+  std::string label;
+  std::string preset;                  // "" = the dataset's default preset
+  std::vector<std::string> overrides;
+};
+
+std::vector<std::string> split(const std::string& s, char sep) {
+  std::vector<std::string> out;
+  std::stringstream ss(s);
+  for (std::string item; std::getline(ss, item, sep);)
+    if (!item.empty()) out.push_back(item);
+  return out;
+}
+
+// "default" | "path/to/preset.yaml" | "label:key=value;key=value" | "label=preset.yaml:k=v"
+BenchConfig parseConfigSpec(const std::string& spec) {
+  BenchConfig c;
+  const auto colon = spec.find(':');
+  std::string head = spec.substr(0, colon);
+  if (colon != std::string::npos) c.overrides = split(spec.substr(colon + 1), ';');
+  const auto eq = head.find('=');
+  if (eq != std::string::npos) {
+    c.label = head.substr(0, eq);
+    c.preset = head.substr(eq + 1);
+  } else if (head.size() > 5 && head.substr(head.size() - 5) == ".yaml") {
+    c.label = fs::path(head).stem().string();
+    c.preset = head;
+  } else {
+    c.label = head;
+  }
+  return c;
+}
+
+struct Cell {
+  std::vector<double> ate;  // successful runs
+  int runs = 0, failures = 0;
+  std::map<std::string, double> timing_sum;  // mean ms per timer, summed over runs
+  double fps_sum = 0;
+};
+
+std::string fmtAte(const Cell& c) {
+  if (c.ate.empty()) return "X";
+  double m = 0;
+  for (double a : c.ate) m += a;
+  m /= c.ate.size();
+  char b[64];
+  std::snprintf(b, sizeof(b), "%.3f%s", m, c.failures ? "*" : "");
+  return b;
+}
+
+}  // namespace
+
 void addBench(CLI::App& app, ExitCode* rc) {
-  auto* cmd = app.add_subcommand("bench", "(not yet available)");
-  cmd->allow_extras();
-  cmd->callback([rc] {
-    std::fprintf(stderr, "gvio bench: not implemented yet\n");
-    rc->value = 2;
+  auto* cmd = app.add_subcommand("bench", "accuracy and timing tables over datasets x configs");
+  auto datasets = std::make_shared<std::string>();
+  auto configs = std::make_shared<std::vector<std::string>>();
+  auto runs = std::make_shared<int>(1);
+  auto out = std::make_shared<std::string>();
+  cmd->add_option("--datasets", *datasets, "comma-separated dataset folders")->required();
+  cmd->add_option("--configs", *configs,
+                  "comma-separated configs: 'default', a preset .yaml, or "
+                  "'label:key=value;key=value' (overrides on the default preset)")
+      ->delimiter(',')
+      ->required();
+  cmd->add_option("--runs", *runs, "runs per combination")->check(CLI::PositiveNumber);
+  cmd->add_option("--out", *out, "output folder")->required();
+  cmd->callback([=] {
+    const auto* stop = installStopHandler();
+    fs::create_directories(*out);
+    std::vector<BenchConfig> cfgs;
+    for (const auto& s : *configs) cfgs.push_back(parseConfigSpec(s));
+    const auto sets = split(*datasets, ',');
+    std::map<std::pair<std::string, std::string>, Cell> cells;
+    std::ofstream raw(fs::path(*out) / "runs.csv");
+    raw << "dataset,config,run,success,ate_rmse_m,frames,with_pose,failures,fps,wall_s\n";
+    for (const auto& ds : sets) {
+      const std::string ds_name = fs::path(ds).filename().string();
+      for (const auto& c : cfgs) {
+        for (int r = 0; r < *runs && !stop->load(); ++r) {
+          RunRequest req;
+          req.dataset = ds;
+          req.preset = c.preset;
+          req.overrides = c.overrides;
+          req.overrides.push_back("pipeline.progress=false");
+          req.out_dir = (fs::path(*out) / "runs" / (ds_name + "__" + c.label + "__" + std::to_string(r))).string();
+          std::fprintf(stderr, "bench: %s / %s / run %d\n", ds_name.c_str(), c.label.c_str(), r);
+          RunOutcome o = runDataset(req, stop);
+          Cell& cell = cells[{ds_name, c.label}];
+          ++cell.runs;
+          const bool ok = o.result.success && o.outputs.ate.has_value();
+          const double ate = ok ? o.outputs.ate->trans_m.rmse : NAN;
+          if (ok) cell.ate.push_back(ate); else ++cell.failures;
+          for (const auto& [name, t] : o.result.timers.snapshot()) cell.timing_sum[name] += t.mean_ms;
+          const double fps = o.result.wall_s > 0 ? o.result.frames_processed / o.result.wall_s : 0;
+          cell.fps_sum += fps;
+          raw << ds_name << "," << c.label << "," << r << "," << ok << "," << ate << ","
+              << o.result.frames_total << "," << o.result.frames_with_pose << ","
+              << o.result.failures << "," << fps << "," << o.result.wall_s << "\n";
+          raw.flush();
+        }
+      }
+    }
+    // Table I: ATE RMSE (m) per sequence, mean over runs; X = every run failed, * = some.
+    std::ofstream md(fs::path(*out) / "table.md"), csv(fs::path(*out) / "table.csv");
+    md << "| config |";
+    csv << "config";
+    for (const auto& ds : sets) {
+      md << " " << fs::path(ds).filename().string() << " |";
+      csv << "," << fs::path(ds).filename().string();
+    }
+    md << " mean | success |\n|---|";
+    csv << ",mean,success_rate\n";
+    for (size_t i = 0; i < sets.size() + 2; ++i) md << "---|";
+    md << "\n";
+    for (const auto& c : cfgs) {
+      md << "| " << c.label << " |";
+      csv << c.label;
+      double sum = 0;
+      int n = 0, ok_runs = 0, all_runs = 0;
+      for (const auto& ds : sets) {
+        const Cell& cell = cells[{fs::path(ds).filename().string(), c.label}];
+        md << " " << fmtAte(cell) << " |";
+        csv << "," << fmtAte(cell);
+        for (double a : cell.ate) sum += a, ++n;
+        ok_runs += cell.runs - cell.failures;
+        all_runs += cell.runs;
+      }
+      char b[96];
+      std::snprintf(b, sizeof(b), " %s | %d/%d |", n ? std::to_string(sum / n).substr(0, 6).c_str() : "X",
+                    ok_runs, all_runs);
+      md << b << "\n";
+      csv << "," << (n ? std::to_string(sum / n) : "X") << "," << (all_runs ? double(ok_runs) / all_runs : 0) << "\n";
+    }
+    md << "\nATE RMSE in metres after SE(3) alignment, mean over successful runs; "
+          "X: every run failed; *: some runs failed (success = poses for >= 90% of frames).\n";
+    // Table IV: per-module timing (mean ms per call, averaged over runs and datasets).
+    std::ofstream tmd(fs::path(*out) / "timing.md");
+    tmd << "| timer |";
+    for (const auto& c : cfgs) tmd << " " << c.label << " |";
+    tmd << "\n|---|";
+    for (size_t i = 0; i < cfgs.size(); ++i) tmd << "---|";
+    tmd << "\n";
+    std::map<std::string, std::map<std::string, std::pair<double, int>>> rows;
+    for (const auto& [key, cell] : cells)
+      for (const auto& [name, sum] : cell.timing_sum) {
+        auto& v = rows[name][key.second];
+        v.first += sum;
+        v.second += cell.runs;
+      }
+    for (const auto& [name, per_cfg] : rows) {
+      tmd << "| " << name << " |";
+      for (const auto& c : cfgs) {
+        auto it = per_cfg.find(c.label);
+        char b[32];
+        if (it == per_cfg.end() || it->second.second == 0) std::snprintf(b, sizeof(b), " - |");
+        else std::snprintf(b, sizeof(b), " %.2f |", it->second.first / it->second.second);
+        tmd << b;
+      }
+      tmd << "\n";
+    }
+    std::printf("wrote %s/table.md, table.csv, timing.md, runs.csv\n", out->c_str());
+    std::ifstream show(fs::path(*out) / "table.md");
+    std::printf("%s", std::string(std::istreambuf_iterator<char>(show), {}).c_str());
+    rc->value = stop->load() ? 130 : 0;
   });
 }
 

@@ -20,6 +20,17 @@ struct TimerStats {
 
 class TimerRegistry {
  public:
+  TimerRegistry() = default;
+  // Copies are snapshots (the mutex itself is not copied).
+  TimerRegistry(const TimerRegistry& o) : stats_(o.snapshot()) {}
+  TimerRegistry& operator=(const TimerRegistry& o) {
+    if (this != &o) {
+      auto snap = o.snapshot();
+      std::lock_guard<std::mutex> lock(mutex_);
+      stats_ = std::move(snap);
+    }
+    return *this;
+  }
   void add(const std::string& name, double ms);
   std::map<std::string, TimerStats> snapshot() const;
   TimerStats get(const std::string& name) const;

@@ -42,3 +42,17 @@ TEST(Timer, ScopedTimerRecordsOnce) {
 
 }  // namespace
 }  // namespace gvio
+
+namespace gvio {
+namespace {
+TEST(Timer, CopyIsASnapshot) {
+  TimerRegistry a;
+  a.add("x", 2.0);
+  TimerRegistry b = a;
+  a.add("x", 4.0);
+  EXPECT_EQ(b.get("x").count, 1);
+  b = a;
+  EXPECT_EQ(b.get("x").count, 2);
+}
+}  // namespace
+}  // namespace gvio

@@ -1,0 +1,48 @@
+#pragma once
+// Shared by `gvio run`, `gvio demo` and `gvio bench`: open a dataset, resolve the
+// configuration (preset, then overrides), run the pipeline, write the outputs.
+#include <atomic>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "gvio/io/dataset.hpp"
+#include "gvio/pipeline/report.hpp"
+#include "gvio/pipeline/runner.hpp"
+#include "gvio/pipeline/system_config.hpp"
+
+namespace gvio::cli {
+
+// Opens the dataset at `path` (an ASL folder with mav0/, or mav0 itself). Throws with a
+// message naming what is missing.
+std::unique_ptr<DatasetReader> openDataset(const std::string& path);
+
+// The preset `gvio run` picks when no --config is given: configs/sim.yaml for a dataset the
+// simulator wrote, configs/euroc.yaml for other ASL folders. "" if the file is not found.
+std::string defaultPreset(const std::string& dataset);
+// Directory holding the presets: $GVIO_CONFIG_DIR, else the source tree's configs/.
+std::string configDir();
+
+struct RunRequest {
+  std::string dataset;
+  std::string preset;                  // "" = defaultPreset(dataset)
+  std::vector<std::string> overrides;  // key=value
+  std::string out_dir;
+  std::string gt;                      // "" = the dataset's own ground truth, if any
+  bool quiet = false;                  // no progress bar, no summary
+  bool no_write = false;               // bench: skip trajectory/report files
+};
+
+struct RunOutcome {
+  RunResult result;
+  RunOutputs outputs;
+  std::string preset_used;
+};
+
+RunOutcome runDataset(const RunRequest& req, const std::atomic<bool>* stop);
+
+// SIGINT/SIGTERM set this flag (a signal handler can only reach a global); the pipeline
+// polls it and stops cleanly, writing what is done marked partial.
+const std::atomic<bool>* installStopHandler();
+
+}  // namespace gvio::cli

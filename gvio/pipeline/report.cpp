@@ -1,0 +1,134 @@
+#include "gvio/pipeline/report.hpp"
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+#include "gvio/eval/eval_json.hpp"
+#include "gvio/eval/svg_plot.hpp"
+
+namespace gvio {
+
+nlohmann::json timersToJson(const TimerRegistry& timers) {
+  nlohmann::json j = nlohmann::json::object();
+  for (const auto& [name, s] : timers.snapshot()) {
+    j[name] = {{"count", s.count}, {"mean_ms", s.mean_ms}, {"std_ms", s.stdMs()},
+               {"max_ms", s.max_ms}, {"total_ms", s.total_ms}};
+  }
+  return j;
+}
+
+nlohmann::json frontendStatsToJson(const FrontendStats& s) {
+  return {{"frames", s.frames},
+          {"tracked_left", s.tracked_left},
+          {"lost_left", s.lost_left},
+          {"tracked_right", s.tracked_right},
+          {"lost_right", s.lost_right},
+          {"rejected_temporal_right", s.rejected_temporal_right},
+          {"new_features", s.new_features},
+          {"stereo_checked", s.stereo.checked},
+          {"stereo_accepted", s.stereo.accepted},
+          {"stereo_rejected_invalid", s.stereo.invalid},
+          {"stereo_rejected_uncertainty", s.stereo.rejected_uncertainty},
+          {"stereo_rejected_epipolar", s.stereo.rejected_epipolar},
+          {"stereo_rejected_depth", s.stereo.rejected_depth},
+          {"features_out", s.features},
+          {"features_with_right", s.with_right},
+          {"mean_features_per_frame", s.frames ? double(s.features) / s.frames : 0.0}};
+}
+
+nlohmann::json makeRunReport(const RunResult& r, const ConfigSchema& config,
+                             const std::string& dataset, const AteResult* ate) {
+  nlohmann::json j;
+  j["dataset"] = dataset;
+  j["partial"] = r.interrupted;
+  j["success"] = r.success;
+  j["frames"] = {{"total", r.frames_total},
+                 {"processed", r.frames_processed},
+                 {"with_pose", r.frames_with_pose},
+                 {"lost", r.frames_lost},
+                 {"pose_ratio", r.frames_total ? double(r.frames_with_pose) / r.frames_total : 0}};
+  j["failures"] = r.failures;
+  j["failure_reasons"] = r.failure_reasons;
+  j["segments"] = r.segments;
+  j["initialization"] = {{"method", r.init_method}, {"time_s", r.init_time_s}};
+  j["wall_s"] = r.wall_s;
+  j["fps"] = r.wall_s > 0 ? r.frames_processed / r.wall_s : 0.0;
+  j["peak_memory_mib"] = r.peak_memory_mib;
+  j["timing_ms"] = timersToJson(r.timers);
+  j["features"] = frontendStatsToJson(r.frontend);
+  j["dataset_warnings"] = r.dataset_warnings;
+  nlohmann::json cfg = nlohmann::json::object();
+  for (const auto& [k, v] : config.values()) cfg[k] = v;
+  j["config"] = cfg;
+  if (ate) {
+    j["ate_rmse_m"] = ate->trans_m.rmse;
+    j["eval"] = evalToJson(*ate);
+  }
+  return j;
+}
+
+RunOutputs writeRunOutputs(const std::string& out_dir, const RunResult& r,
+                           const ConfigSchema& config, const std::string& dataset,
+                           const std::string& gt_path) {
+  namespace fs = std::filesystem;
+  fs::create_directories(out_dir);
+  RunOutputs o;
+  std::vector<std::string> header = {"gvio trajectory: t[s] x y z qx qy qz qw (body in world)"};
+  if (r.interrupted) header.push_back("partial: true (interrupted before the end of the dataset)");
+  o.trajectory = (fs::path(out_dir) / "trajectory.txt").string();
+  writeTumTrajectory(o.trajectory, r.trajectory, header);
+
+  std::string eval_error;
+  if (!gt_path.empty()) {
+    try {
+      EvalOptions opt;
+      opt.rpe_deltas_m = {1.0, 5.0};
+      o.ate = evaluateAte(readTrajectory(gt_path), r.trajectory, opt);
+      o.eval_json = (fs::path(out_dir) / "eval.json").string();
+      writeEvalJson(o.eval_json, *o.ate);
+      o.plot = (fs::path(out_dir) / "trajectory.svg").string();
+      writeTrajectorySvg(o.plot, *o.ate, dataset + (r.interrupted ? " (partial)" : ""));
+    } catch (const std::exception& e) {
+      eval_error = e.what();
+      std::fprintf(stderr, "gvio: evaluation failed: %s\n", e.what());
+    }
+  }
+  nlohmann::json rep = makeRunReport(r, config, dataset, o.ate ? &*o.ate : nullptr);
+  if (!gt_path.empty()) rep["ground_truth"] = gt_path;
+  if (!eval_error.empty()) rep["eval_error"] = eval_error;
+  o.report = (fs::path(out_dir) / "report.json").string();
+  std::ofstream(o.report) << rep.dump(2) << "\n";
+  o.config = (fs::path(out_dir) / "config.yaml").string();
+  std::ofstream(o.config) << "# resolved gvio configuration\n" << config.toYaml();
+  return o;
+}
+
+std::string runSummary(const RunResult& r, const AteResult* ate) {
+  char buf[512];
+  std::string s;
+  std::snprintf(buf, sizeof(buf),
+                "frames: %zu processed of %zu, %zu with a pose, %d restart(s)%s\n"
+                "init: %s after %.2f s; wall %.1f s (%.1f fps), peak memory %.0f MiB\n",
+                r.frames_processed, r.frames_total, r.frames_with_pose, r.failures,
+                r.interrupted ? " [PARTIAL: interrupted]" : "",
+                r.init_method.empty() ? "never" : r.init_method.c_str(), r.init_time_s, r.wall_s,
+                r.wall_s > 0 ? r.frames_processed / r.wall_s : 0.0, r.peak_memory_mib);
+  s += buf;
+  s += std::string("status: ") + (r.success ? "SUCCESS" : "FAILED") + "\n";
+  if (ate) {
+    std::snprintf(buf, sizeof(buf), "ATE (%s): rmse %.4f m, mean %.4f, max %.4f over %zu poses\n",
+                  alignmentName(ate->align).c_str(), ate->trans_m.rmse, ate->trans_m.mean,
+                  ate->trans_m.max, ate->matched);
+    s += buf;
+  }
+  s += "timing (ms per call):\n";
+  for (const auto& [name, t] : r.timers.snapshot()) {
+    std::snprintf(buf, sizeof(buf), "  %-32s mean %7.2f  std %7.2f  max %7.2f  (n=%ld)\n",
+                  name.c_str(), t.mean_ms, t.stdMs(), t.max_ms, t.count);
+    s += buf;
+  }
+  return s;
+}
+
+}  // namespace gvio

@@ -1,0 +1,238 @@
+#include "gvio/pipeline/runner.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <cmath>
+#include <mutex>
+#include <optional>
+#include <thread>
+
+#include "gvio/backend/estimator.hpp"
+#include "gvio/pipeline/bounded_queue.hpp"
+#include "gvio/pipeline/progress.hpp"
+
+namespace gvio {
+namespace {
+
+// One unit of work for the back-end: the IMU samples since the previous frame, then a frame.
+struct BackendItem {
+  std::vector<ImuSample> imu;
+  FrameObservations obs;
+  bool has_frame = false;
+};
+
+// Integrates the gyro between two frame times with the current bias estimate: the rotation
+// prior R_ck_ckm1 for the front-end (left-camera points from frame k-1 into frame k).
+std::optional<Mat3> gyroPrior(const std::vector<ImuSample>& imu, TimeNs t0, TimeNs t1,
+                              const Vec3& b_g, const SE3& T_b_c0) {
+  if (imu.empty() || t1 <= t0) return std::nullopt;
+  Mat3 R_b0_b1 = Mat3::Identity();
+  TimeNs t = t0;
+  for (size_t i = 0; i < imu.size() && t < t1; ++i) {
+    const TimeNs t_next = (i + 1 < imu.size()) ? std::min(imu[i + 1].t, t1) : t1;
+    if (t_next <= t) continue;
+    R_b0_b1 = R_b0_b1 * so3::exp((imu[i].gyro - b_g) * nsToSec(t_next - t));
+    t = t_next;
+  }
+  const Mat3 R_b_c = T_b_c0.rotation();
+  // p_c1 = R_c_b R_b1_b0 R_b_c p_c0
+  return Mat3(R_b_c.transpose() * R_b0_b1.transpose() * R_b_c);
+}
+
+// Keeps new segments continuous with the previous one: after a restart, the new estimator's
+// world frame is mapped onto the old one by the yaw and translation that put the first new
+// pose onto the last good pose (both frames are gravity aligned, so roll/pitch agree).
+class SegmentStitcher {
+ public:
+  void startSegment() { need_anchor_ = have_last_; }
+  SE3 apply(const SE3& T_w_b) {
+    if (need_anchor_) {
+      const Mat3 R = last_.rotation() * T_w_b.rotation().transpose();
+      const double yaw = std::atan2(R(1, 0), R(0, 0));
+      const Mat3 R_yaw = Eigen::AngleAxisd(yaw, Vec3::UnitZ()).toRotationMatrix();
+      fix_ = SE3(R_yaw, last_.translation() - R_yaw * T_w_b.translation());
+      need_anchor_ = false;
+    }
+    const SE3 out = fix_ * T_w_b;
+    last_ = out;
+    have_last_ = true;
+    return out;
+  }
+
+ private:
+  SE3 fix_, last_;
+  bool have_last_ = false, need_anchor_ = false;
+};
+
+class BackendWorker {
+ public:
+  BackendWorker(const SystemConfig& cfg, const RigCalibration& rig, RunResult* result)
+      : cfg_(cfg), est_(rig, cfg.backend), result_(result) {
+    stitcher_.startSegment();
+    result_->segments = 1;
+  }
+
+  void process(const BackendItem& item) {
+    for (const ImuSample& s : item.imu) {
+      if (last_imu_t_ >= 0 && nsToSec(s.t - last_imu_t_) > cfg_.pipeline.max_time_gap_s)
+        restart("IMU gap of " + std::to_string(nsToSec(s.t - last_imu_t_)) + " s");
+      last_imu_t_ = s.t;
+      est_.addImu(s);
+    }
+    if (!item.has_frame) return;
+    const FrameObservations& obs = item.obs;
+    if (first_frame_t_ < 0) first_frame_t_ = obs.t;
+    if (last_frame_t_ >= 0 && nsToSec(obs.t - last_frame_t_) > cfg_.pipeline.max_time_gap_s)
+      restart("frame gap of " + std::to_string(nsToSec(obs.t - last_frame_t_)) + " s");
+    last_frame_t_ = obs.t;
+
+    int stereo = 0;
+    for (const auto& f : obs.features) stereo += f.has_right ? 1 : 0;
+    poor_frames_ = stereo < cfg_.pipeline.lost_min_features ? poor_frames_ + 1 : 0;
+
+    const State s = est_.addFrame(obs);
+    const EstimatorStatus st = est_.status();
+    const bool finite = s.T_w_b.translation().allFinite() && s.v_w.allFinite();
+    if (s.valid && finite && st == EstimatorStatus::kTracking) {
+      if (result_->init_method.empty()) {
+        result_->init_method = est_.stats().init_method;
+        result_->init_time_s = nsToSec(obs.t - first_frame_t_);
+      }
+      result_->trajectory.push_back({obs.t, stitcher_.apply(s.T_w_b)});
+      std::lock_guard<std::mutex> lock(bias_mutex_);
+      b_g_ = s.b_g;
+    } else {
+      ++result_->frames_lost;
+    }
+    if (st == EstimatorStatus::kLost || st == EstimatorStatus::kDiverged || (s.valid && !finite)) {
+      restart(std::string("estimator ") + (finite ? toString(st) : "produced NaN"));
+    } else if (est_.initialized() && poor_frames_ >= cfg_.pipeline.lost_frames) {
+      restart("fewer than " + std::to_string(cfg_.pipeline.lost_min_features) +
+              " stereo features for " + std::to_string(poor_frames_) + " frames");
+    }
+  }
+
+  Vec3 gyroBias() const {
+    std::lock_guard<std::mutex> lock(bias_mutex_);
+    return b_g_;
+  }
+  void finish() { result_->timers.merge(est_.timers(), "backend."); }
+
+ private:
+  void restart(const std::string& why) {
+    if (!est_.initialized()) return;  // nothing to lose yet
+    spdlog::warn("tracking lost ({}), restarting the estimator", why);
+    ++result_->failures;
+    result_->failure_reasons.push_back(why);
+    result_->timers.merge(est_.timers(), "backend.");
+    est_.reset();
+    stitcher_.startSegment();
+    ++result_->segments;
+    poor_frames_ = 0;
+  }
+
+  const SystemConfig& cfg_;
+  Estimator est_;
+  RunResult* result_;
+  SegmentStitcher stitcher_;
+  TimeNs last_imu_t_ = -1, last_frame_t_ = -1, first_frame_t_ = -1;
+  int poor_frames_ = 0;
+  mutable std::mutex bias_mutex_;
+  Vec3 b_g_ = Vec3::Zero();
+};
+
+}  // namespace
+
+Runner::Runner(const SystemConfig& cfg, const RigCalibration& rig) : cfg_(cfg), rig_(rig) {}
+
+RunResult Runner::run(DatasetReader& reader, const std::atomic<bool>* stop) {
+  RunResult result;
+  const auto t_start = std::chrono::steady_clock::now();
+  const PipelineConfig& pc = cfg_.pipeline;
+  const size_t available = reader.numFrames() > size_t(pc.start_frame)
+                               ? reader.numFrames() - pc.start_frame
+                               : 0;
+  result.frames_total =
+      pc.max_frames > 0 ? std::min<size_t>(available, pc.max_frames) : available;
+
+  Frontend frontend(cfg_.frontend, rig_.stereo);
+  BackendWorker backend(cfg_, rig_, &result);
+  BoundedQueue<BackendItem> queue(pc.queue_capacity);
+  std::thread backend_thread;
+  if (pc.threaded) {
+    backend_thread = std::thread([&] {
+      while (auto item = queue.pop()) backend.process(*item);
+    });
+  }
+  auto deliver = [&](BackendItem&& item) {
+    if (pc.threaded) {
+      queue.push(std::move(item));
+    } else {
+      backend.process(item);
+    }
+  };
+
+  ProgressBar progress(result.frames_total, pc.progress);
+  BackendItem pending;
+  std::vector<ImuSample> since_last_frame;  // for the gyro prior
+  TimeNs prev_frame_t = -1;
+  TimeNs first_frame_t = -1;
+  size_t seen_frames = 0;
+  DatasetEvent ev;
+  const auto wall0 = std::chrono::steady_clock::now();
+  TimerRegistry pipeline_timers;
+  while (result.frames_processed < result.frames_total && reader.next(&ev)) {
+    if (stop && stop->load()) {
+      result.interrupted = true;
+      break;
+    }
+    if (ev.type == DatasetEvent::Type::kImu) {
+      pending.imu.push_back(ev.imu);
+      since_last_frame.push_back(ev.imu);
+      continue;
+    }
+    if (seen_frames++ < size_t(pc.start_frame)) {
+      // Skipped frames still deliver their IMU so the estimator sees a continuous stream.
+      since_last_frame.clear();
+      continue;
+    }
+    if (pc.realtime) {
+      if (first_frame_t < 0) first_frame_t = ev.frame.t;
+      std::this_thread::sleep_until(wall0 + std::chrono::nanoseconds(ev.frame.t - first_frame_t));
+    }
+    ScopedTimer frame_timer(&pipeline_timers, "frame");
+    std::optional<Mat3> prior;
+    if (pc.gyro_prior && prev_frame_t >= 0)
+      prior = gyroPrior(since_last_frame, prev_frame_t, ev.frame.t, backend.gyroBias(),
+                        rig_.stereo.T_b_c(0));
+    pending.obs = frontend.process(ev.frame, prior);
+    pending.has_frame = true;
+    prev_frame_t = ev.frame.t;
+    since_last_frame.clear();
+    deliver(std::move(pending));
+    pending = BackendItem{};
+    ++result.frames_processed;
+    progress.update(result.frames_processed);
+  }
+  if (pc.threaded) {
+    queue.close();
+    backend_thread.join();
+  }
+  backend.finish();
+  result.frames_with_pose = result.trajectory.size();
+  result.frontend = frontend.totalStats();
+  result.timers.merge(frontend.timers());  // already named "frontend.*"
+  result.timers.merge(pipeline_timers, "pipeline.");
+  result.dataset_warnings = reader.warnings();
+  result.wall_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+  result.peak_memory_mib = peakMemoryMiB();
+  const double ratio =
+      result.frames_total ? double(result.frames_with_pose) / result.frames_total : 0.0;
+  result.success = !result.interrupted && ratio >= pc.success_min_ratio;
+  progress.finish();
+  return result;
+}
+
+}  // namespace gvio

@@ -1,0 +1,50 @@
+#pragma once
+// The system end to end: a dataset reader feeds the front-end (thread 1), whose
+// FrameObservations and the IMU samples reach the back-end (thread 2) through a bounded queue
+// (the paper's parallel front-end/back-end). Tracking loss restarts the estimator in a new
+// segment. Deterministic when `pipeline.threaded` is false.
+#include <atomic>
+#include <string>
+#include <vector>
+
+#include "gvio/core/calibration.hpp"
+#include "gvio/core/timer.hpp"
+#include "gvio/frontend/frontend.hpp"
+#include "gvio/io/dataset.hpp"
+#include "gvio/io/trajectory_io.hpp"
+#include "gvio/pipeline/system_config.hpp"
+
+namespace gvio {
+
+struct RunResult {
+  std::vector<StampedPose> trajectory;  // body in world, one per frame with a pose
+  size_t frames_total = 0;       // frames the dataset offers (after start/max limits)
+  size_t frames_processed = 0;   // frames that went through the front-end
+  size_t frames_with_pose = 0;
+  size_t frames_lost = 0;        // processed frames without a pose (initializing or lost)
+  int failures = 0;              // restarts after tracking loss
+  std::vector<std::string> failure_reasons;
+  int segments = 0;
+  bool interrupted = false;      // stopped early (Ctrl-C): the outputs are partial
+  bool success = false;          // poses for >= success_min_ratio of the frames, not interrupted
+  std::string init_method;       // "standstill" | "moving" | "" (never initialized)
+  double init_time_s = -1.0;     // seconds of data from the first frame to the first pose
+  double wall_s = 0.0;
+  double peak_memory_mib = 0.0;
+  FrontendStats frontend;        // accumulated counts
+  TimerRegistry timers;          // "frontend.*", "backend.*", "pipeline.frame"
+  std::vector<std::string> dataset_warnings;
+};
+
+class Runner {
+ public:
+  Runner(const SystemConfig& cfg, const RigCalibration& rig);
+  // Runs to the end of the dataset or until *stop becomes true.
+  RunResult run(DatasetReader& reader, const std::atomic<bool>* stop = nullptr);
+
+ private:
+  SystemConfig cfg_;
+  RigCalibration rig_;
+};
+
+}  // namespace gvio

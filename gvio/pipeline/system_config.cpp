@@ -1,0 +1,36 @@
+#include "gvio/pipeline/system_config.hpp"
+
+namespace gvio {
+
+void bindSystemConfig(ConfigSchema& s, SystemConfig* c) {
+  PipelineConfig& p = c->pipeline;
+  s.add("pipeline.threaded", &p.threaded,
+        "run the front-end and back-end on two threads joined by a bounded queue");
+  s.add("pipeline.queue_capacity", &p.queue_capacity, "frames buffered between the threads");
+  s.add("pipeline.realtime", &p.realtime, "pace frames at their timestamps like a live sensor");
+  s.add("pipeline.max_frames", &p.max_frames, "stop after this many frames (0: all)");
+  s.add("pipeline.start_frame", &p.start_frame, "skip this many frames at the start");
+  s.add("pipeline.progress", &p.progress, "print a progress line on stderr");
+  s.add("pipeline.gyro_prior", &p.gyro_prior,
+        "predict feature positions from the gyro-integrated rotation");
+  s.add("pipeline.lost_min_features", &p.lost_min_features,
+        "tracking is lost below this many stereo features (for lost_frames frames)");
+  s.add("pipeline.lost_frames", &p.lost_frames, "consecutive poor frames that declare loss");
+  s.add("pipeline.max_time_gap_s", &p.max_time_gap_s,
+        "a longer gap between frames or IMU samples restarts the estimator (s)");
+  s.add("pipeline.success_min_ratio", &p.success_min_ratio,
+        "a run succeeds if it has poses for at least this fraction of its frames");
+  bindFrontendConfig(s, &c->frontend, "frontend");
+  bindBackendConfig(s, &c->backend);
+}
+
+ConfigSchema loadSystemConfig(SystemConfig* cfg, const std::string& preset_path,
+                              const std::vector<std::string>& overrides) {
+  ConfigSchema schema;
+  bindSystemConfig(schema, cfg);
+  if (!preset_path.empty()) schema.loadYamlFile(preset_path);
+  for (const auto& o : overrides) schema.applyOverride(o);
+  return schema;
+}
+
+}  // namespace gvio

@@ -1,0 +1,41 @@
+#pragma once
+// The whole system's configuration: one struct per module, bound under its prefix, plus the
+// pipeline's own settings. `bindSystemConfig` is the one place where keys are defined.
+#include <string>
+#include <vector>
+
+#include "gvio/backend/backend_config.hpp"
+#include "gvio/core/config.hpp"
+#include "gvio/frontend/frontend_config.hpp"
+
+namespace gvio {
+
+struct PipelineConfig {
+  bool threaded = true;          // front-end and back-end on two threads (false: sequential)
+  int queue_capacity = 4;        // frames buffered between the two threads
+  bool realtime = false;         // pace frames at their timestamps (as a live sensor would)
+  int max_frames = 0;            // stop after this many frames (0: all)
+  int start_frame = 0;           // skip this many frames at the start
+  bool progress = true;          // progress line on stderr
+  bool gyro_prior = true;        // hand the front-end the gyro-integrated rotation prior
+  // Recovery: when tracking is lost the estimator restarts and a new segment begins.
+  int lost_min_features = 8;     // fewer stereo features than this for `lost_frames` frames
+  int lost_frames = 10;
+  double max_time_gap_s = 0.5;   // a larger gap between frames (or IMU) forces a restart
+  double success_min_ratio = 0.9;  // paper's success rate: poses for >= 90% of the frames
+};
+
+struct SystemConfig {
+  PipelineConfig pipeline;
+  FrontendConfig frontend;
+  BackendConfig backend;
+};
+
+void bindSystemConfig(ConfigSchema& schema, SystemConfig* cfg);
+
+// A schema bound to *cfg with the preset (if any) and overrides applied, in that order.
+// Throws ConfigError naming the file or the override at fault.
+ConfigSchema loadSystemConfig(SystemConfig* cfg, const std::string& preset_path,
+                              const std::vector<std::string>& overrides);
+
+}  // namespace gvio
