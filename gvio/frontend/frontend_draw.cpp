@@ -57,17 +57,21 @@ cv::Mat drawStereo(const cv::Mat& left, const cv::Mat& right, const FrameDebug& 
     toBgr(left).copyTo(canvas(cv::Rect(0, row * h, w, h)));
     toBgr(right).copyTo(canvas(cv::Rect(w, row * h, w, h)));
   }
+  // In the right panels each match is drawn as its disparity vector: from the left pixel
+  // (in right-panel coordinates) to the matched right pixel, which keeps lines short.
+  const cv::Point off(w, 0), dy(0, h);
   for (const StereoAttempt& a : debug.stereo) {
-    const cv::Point l = pt(a.uv_left), r = pt(a.uv_right) + cv::Point(w, 0);
+    const cv::Point l = pt(a.uv_left), r = pt(a.uv_right) + off;
     const cv::Scalar vc = verdictColor(a.verdict);
-    cv::line(canvas, l, r, vc, 1, cv::LINE_AA);
-    cv::circle(canvas, l, a.temporal ? 1 : 2, vc, -1);
-    cv::circle(canvas, r, a.temporal ? 1 : 2, vc, -1);
+    const int rad = a.temporal ? 1 : 2;
+    cv::circle(canvas, l, rad, vc, -1);
+    cv::line(canvas, l + off, r, vc, 1, cv::LINE_AA);
+    cv::circle(canvas, r, rad, vc, -1);
     if (a.verdict != MatchVerdict::kAccepted || a.temporal) continue;
     const cv::Scalar uc = a.uncertainty < 0 ? cv::Scalar(255, 255, 255) : ramp(a.uncertainty);
-    const cv::Point dy(0, h);
-    cv::line(canvas, l + dy, r + dy, uc, 1, cv::LINE_AA);
     cv::circle(canvas, l + dy, 2, uc, -1);
+    cv::line(canvas, l + off + dy, r + dy, uc, 1, cv::LINE_AA);
+    cv::circle(canvas, r + dy, 2, uc, -1);
   }
   return canvas;
 }

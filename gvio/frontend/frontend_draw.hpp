@@ -10,10 +10,11 @@ namespace gvio {
 // coloured by track length (blue: new, red: >= 20 frames).
 cv::Mat drawTracks(const cv::Mat& left, const FrameObservations& obs, const FrameDebug& debug);
 
-// Left | right side by side. Top: each stereo match of the frame as a line coloured by its
-// verdict (green accepted, orange uncertainty, red epipolar, magenta depth, grey invalid;
-// thin lines: temporally tracked right observations). Bottom: the same pair with accepted
-// matches coloured by normalized uncertainty (blue 0 -> red 1; white: matcher has none).
+// Left | right side by side; in the right panels each match is its disparity vector (from the
+// left pixel to the right match). Top: every stereo match of the frame coloured by verdict
+// (green accepted, orange uncertainty, red epipolar, magenta depth, grey invalid; small dots:
+// temporally tracked right observations). Bottom: the accepted new matches coloured by
+// normalized uncertainty (blue 0 -> green 0.5 -> red 1; white: the matcher has none).
 cv::Mat drawStereo(const cv::Mat& left, const cv::Mat& right, const FrameDebug& debug);
 
 }  // namespace gvio
