@@ -15,7 +15,8 @@ function(gvio_module)
       add_executable(${target}_tests ${tests})
       target_link_libraries(${target}_tests PRIVATE ${target} ${M_TEST_DEPS} GTest::gtest GTest::gtest_main)
       target_compile_definitions(${target}_tests PRIVATE
-        GVIO_SHARED_DIR="${GVIO_SHARED_DIR}" GVIO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+        GVIO_SHARED_DIR="${GVIO_SHARED_DIR}" GVIO_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+        GVIO_BINARY_DIR="${CMAKE_BINARY_DIR}")
       set_target_properties(${target}_tests PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
       gtest_discover_tests(${target}_tests DISCOVERY_TIMEOUT 60
         PROPERTIES ENVIRONMENT "GVIO_SHARED_DIR=${GVIO_SHARED_DIR}")

@@ -1,0 +1,111 @@
+# gvio preset for EuRoC MAV sequences (ASL layout). Calibration is read from the dataset's
+# mav0/*/sensor.yaml. Every parameter is listed with its meaning; change any with --set key=value.
+pipeline:
+  threaded: true  # run the front-end and back-end on two threads joined by a bounded queue
+  queue_capacity: 4  # frames buffered between the threads
+  realtime: false  # pace frames at their timestamps like a live sensor
+  max_frames: 0  # stop after this many frames (0: all)
+  start_frame: 0  # skip this many frames at the start
+  progress: true  # print a progress line on stderr
+  gyro_prior: true  # predict feature positions from the gyro-integrated rotation
+  lost_min_features: 8  # tracking is lost below this many stereo features (for lost_frames frames)
+  lost_frames: 10  # consecutive poor frames that declare loss
+  max_time_gap_s: 0.5  # a longer gap between frames or IMU samples restarts the estimator (s)
+  success_min_ratio: 0.9  # a run succeeds if it has poses for at least this fraction of its frames
+frontend:
+  detector:
+    cell_px: 35  # grid cell side (px) for FAST detection
+    max_per_cell: 2  # max features (tracked + new) per cell
+    fast_threshold: 20  # nominal FAST threshold per cell
+    fast_threshold_min: 5  # lowest FAST threshold the per-cell adaptation may reach
+    fast_threshold_step: 5  # threshold decrement per retry where a cell yields no corner
+    mask_radius_px: 10  # no new feature within this radius of an existing one (px)
+    border_px: 8  # no feature closer than this to the border (px)
+    max_features: 0  # cap on features per frame (0 = none)
+  klt:
+    win_px: 21  # KLT window side (px)
+    pyr_levels: 3  # KLT pyramid levels above the base image
+    max_iters: 30  # KLT iterations per level
+    eps: 0.01  # KLT convergence threshold (px)
+    fb_max_px: 0.5  # forward-backward error limit (px)
+    min_eig: 0.0001  # KLT minimum eigenvalue of the window's gradient matrix
+    normalize_brightness: false  # scale each image to a fixed mean/std before KLT (global gain/offset invariance)
+  dense:
+    preset: "medium"  # OpenCV DIS optical flow preset (ultrafast|fast|medium)
+    finest_scale: 1  # DIS finest scale (0 = full resolution)
+    grad_desc_iters: 25  # DIS gradient descent iterations
+    var_refine_iters: 5  # DIS variational refinement iterations (0 = off)
+    fb_cap_px: 8.0  # left-right consistency error is clamped here before min-max normalization (px)
+    norm_eps: 1e-06  # epsilon of the min-max normalization (paper eq. 6)
+  stereo:
+    matcher: "dense"  # stereo matcher: klt (S-KLT), dense (DIS flow), searaft (learned) (klt|dense|searaft)
+    rematch_lost_right: true  # also stereo-match features whose right track was lost
+    max_rematch_tries: 3  # a feature whose stereo match failed this many frames in a row is not retried
+    klt_init_depth_m: 4.0  # KLT stereo initial guess: left ray at this depth projected right (0 = same pixel)
+  temporal:
+    tracker: "klt"  # temporal tracker on both streams: klt or dense (DIS flow) (klt|dense)
+    use_rotation_prior: true  # predict tracked positions from the gyro rotation prior when one is given
+  verifier:
+    mode: "uncertainty+epipolar"  # stereo verification stages (paper eq. 7) (none|uncertainty|uncertainty+epipolar)
+    eps_net: 0.5  # reject normalized uncertainty >= eps_net
+    eps_geo: 0.005  # epipolar threshold on |z_l^T E z_r| (divided by |E z_r| when normalized: radians)
+    normalize_epipolar: true  # divide the epipolar residual by |E z_r| (angle to the epipolar plane)
+    verify_temporal_right: true  # also epipolar-check temporally tracked right observations every frame
+    depth_check: true  # reject triangulated depth out of range
+    min_depth_m: 0.1  # depth range check: minimum (m)
+    max_depth_m: 100.0  # depth range check: maximum (m)
+  covariance:
+    sigma_obs_px2: 1.0  # Sigma_obs: isotropic variance of KLT/detected observations (px^2)
+    lambda_px2: 16.0  # lambda of Sigma_pro = Sigma_obs + lambda sigma_hat^2 I (px^2, paper eq. 8)
+    weighting: true  # uncertainty-informed covariance for dense/learned matches (off: Sigma_obs)
+backend:
+  window:
+    num_recent: 6  # most recent frames kept in the window
+    max_keyframes: 19  # keyframes kept besides the recent frames (>= 2); the oldest is marginalized
+  keyframe:
+    min_parallax_px: 12.0  # rotation-compensated mean parallax to the last keyframe that makes a keyframe
+    min_tracked_ratio: 0.6  # keyframe when fewer than this fraction of the last keyframe's features are tracked
+    min_tracked_landmarks: 30  # keyframe when fewer landmarks than this are observed
+    max_interval_s: 1.0  # keyframe at least this often (s)
+  landmark:
+    min_depth: 0.2  # nearest triangulated depth accepted (m)
+    max_depth: 40.0  # farthest triangulated depth accepted (m)
+    max_stereo_error_px: 3.0  # largest right-image reprojection error of a new stereo triangulation (px)
+    max_new_per_keyframe: 150  # most landmarks created in one keyframe
+  loss:
+    cauchy_scale: 1.0  # Cauchy loss scale on the whitened reprojection residual (sigmas)
+  outlier:
+    chi2: 5.991  # chi-square threshold (2 dof) on the whitened residual; 5.991 = 95%
+  solver:
+    max_iterations: 8  # Levenberg-Marquardt iterations
+    max_time_s: 0.05  # wall time limit of one solve (s)
+    linear_solver: "dense_schur"  # Schur-complement linear solver (landmarks eliminated first) (dense_schur|sparse_schur)
+    num_threads: 1  # Ceres threads
+  imu:
+    gravity: 9.81  # gravity magnitude (m/s^2), along -z of the world
+    noise_scale: 1.0  # multiplies the calibration's IMU noise densities and random walks
+    reintegrate_bg_threshold: 0.002  # re-integrate a preintegration when the gyro bias moved more than this (rad/s)
+    reintegrate_ba_threshold: 0.05  # re-integrate when the accel bias moved more than this (m/s^2)
+    max_gap_s: 0.02  # largest gap between the last IMU sample and a frame that is bridged (s)
+  init:
+    standstill_window_s: 0.5  # IMU history tested for standstill (s)
+    standstill_max_gyro_std: 0.01  # standstill when every gyro axis' std is below this (rad/s)
+    standstill_max_accel_std: 0.1  # standstill when every accel axis' std is below this (m/s^2)
+    moving_frames: 10  # frames used by the visual-inertial alignment of a moving start
+    min_motion_px: 2.0  # mean feature motion over the init frames separating a static from a moving start (px)
+    min_features: 20  # stereo features a frame needs to take part in initialization
+    prior_sigma_rp: 0.02  # prior sigma of roll/pitch (rad)
+    prior_sigma_yaw: 0.001  # prior sigma of yaw (rad)
+    prior_sigma_p: 0.001  # prior sigma of position (m)
+    prior_sigma_v: 0.1  # prior sigma of velocity (m/s)
+    prior_sigma_bg: 0.005  # prior sigma of gyro bias (rad/s)
+    prior_sigma_ba: 0.2  # prior sigma of accel bias (m/s^2)
+  health:
+    max_velocity: 30.0  # diverged above this speed (m/s)
+    max_bias_g: 0.5  # diverged above this gyro bias (rad/s)
+    max_bias_a: 3.0  # diverged above this accel bias (m/s^2)
+    lost_min_landmarks: 6  # a frame observing fewer landmarks than this counts towards 'lost'
+    lost_frames: 5  # consecutive such frames before status() reports lost
+  marginalization:
+    eigen_threshold: 1e-10  # relative eigenvalue below which a prior direction is dropped
+  compute_covariance: false  # compute the latest pose's covariance after each solve (NEES, diagnostics)

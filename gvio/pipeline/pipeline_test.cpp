@@ -1,0 +1,190 @@
+// End-to-end tests of the pipeline on simulated sequences with known truth.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "gvio/eval/ate.hpp"
+#include "gvio/io/euroc_reader.hpp"
+#include "gvio/pipeline/report.hpp"
+#include "gvio/pipeline/runner.hpp"
+#include "gvio/sim/simulator.hpp"
+
+namespace gvio {
+namespace {
+namespace fs = std::filesystem;
+
+// Simulated sequences are cached in the build tree; concurrent test processes each render
+// into a private folder and publish it with an atomic rename.
+std::string ensureSequence(const std::string& name, sim::SimOptions o) {
+  const fs::path root = fs::path(GVIO_BINARY_DIR) / "test_data";
+  const fs::path target = root / name;
+  if (fs::exists(target / "mav0/cam1/data.csv")) return target.string();
+  fs::create_directories(root);
+  const fs::path tmp = root / (name + ".tmp" + std::to_string(::getpid()));
+  fs::remove_all(tmp);
+  o.out_dir = tmp.string();
+  sim::simulate(o);
+  std::error_code ec;
+  fs::rename(tmp, target, ec);
+  if (ec) fs::remove_all(tmp);  // another process won the race
+  return target.string();
+}
+
+SystemConfig testConfig() {
+  SystemConfig cfg;
+  cfg.pipeline.progress = false;
+  return cfg;
+}
+
+RunResult runOn(const std::string& dataset, const SystemConfig& cfg,
+                const std::atomic<bool>* stop = nullptr) {
+  EurocReader reader(dataset);
+  Runner runner(cfg, reader.calibration());
+  return runner.run(reader, stop);
+}
+
+AteResult ateOf(const std::string& dataset, const RunResult& r) {
+  EurocReader reader(dataset);
+  return evaluateAte(readTrajectory(*reader.groundTruthPath()), r.trajectory);
+}
+
+TEST(Pipeline, CleanRoomSequenceIsAccurate) {
+  sim::SimOptions o;
+  o.seed = 11;
+  o.duration_s = 20.0;
+  const std::string ds = ensureSequence("room_clean_20s_seed11", o);
+  const RunResult r = runOn(ds, testConfig());
+  ASSERT_TRUE(r.success) << r.frames_with_pose << "/" << r.frames_total;
+  EXPECT_EQ(r.failures, 0);
+  EXPECT_EQ(r.frames_processed, 401u);
+  const AteResult ate = ateOf(ds, r);
+  std::printf("clean room 20 s: ATE %.4f m over %zu poses, init %s at %.2f s\n", ate.trans_m.rmse,
+              ate.matched, r.init_method.c_str(), r.init_time_s);
+  EXPECT_LT(ate.trans_m.rmse, 0.05);
+  EXPECT_EQ(r.init_method, "standstill");
+  EXPECT_LT(r.init_time_s, 1.0);
+}
+
+TEST(Pipeline, SequentialAndThreadedAgree) {
+  sim::SimOptions o;
+  o.seed = 5;
+  o.duration_s = 6.0;
+  const std::string ds = ensureSequence("room_clean_6s_seed5", o);
+  SystemConfig seq = testConfig();
+  seq.pipeline.threaded = false;
+  SystemConfig thr = testConfig();
+  const RunResult a = runOn(ds, seq), b = runOn(ds, thr);
+  ASSERT_EQ(a.trajectory.size(), b.trajectory.size());
+  // The threaded pipeline hands the front-end the latest gyro bias, which may be one frame
+  // older than in the sequential run; the estimates still agree closely.
+  double max_diff = 0;
+  for (size_t i = 0; i < a.trajectory.size(); ++i)
+    max_diff = std::max(max_diff, (a.trajectory[i].T_w_b.translation() -
+                                   b.trajectory[i].T_w_b.translation()).norm());
+  EXPECT_LT(max_diff, 0.02);
+  // Sequential runs are deterministic.
+  const RunResult c = runOn(ds, seq);
+  ASSERT_EQ(a.trajectory.size(), c.trajectory.size());
+  for (size_t i = 0; i < a.trajectory.size(); ++i)
+    EXPECT_EQ(a.trajectory[i].T_w_b.translation(), c.trajectory[i].T_w_b.translation());
+}
+
+TEST(Pipeline, HeavilyDegradedSequenceCompletesAndReportsStatus) {
+  sim::SimOptions o;
+  o.seed = 21;
+  o.duration_s = 8.0;
+  o.motion = sim::MotionPreset::kFast;
+  o.degradations = sim::parseDegradations("blur:0.9,lowlight:0.9,dynamic:0.8,occlusion:0.8,flicker:0.7");
+  const std::string ds = ensureSequence("room_degraded_8s_seed21", o);
+  const RunResult r = runOn(ds, testConfig());
+  EXPECT_EQ(r.frames_processed, r.frames_total);
+  EXPECT_FALSE(r.interrupted);
+  // Whatever happened is accounted for: every frame has a pose or is counted lost.
+  EXPECT_EQ(r.frames_with_pose + r.frames_lost, r.frames_processed);
+  EXPECT_EQ(int(r.failure_reasons.size()), r.failures);
+  for (const auto& p : r.trajectory) EXPECT_TRUE(p.T_w_b.translation().allFinite());
+  std::printf("degraded: %zu/%zu frames with pose, %d restarts, success=%d\n", r.frames_with_pose,
+              r.frames_total, r.failures, int(r.success));
+}
+
+// Stops after `stop_after` frames, like Ctrl-C would.
+class StoppingReader : public DatasetReader {
+ public:
+  StoppingReader(const std::string& ds, int stop_after, std::atomic<bool>* stop)
+      : inner_(ds), stop_after_(stop_after), stop_(stop) {}
+  bool next(DatasetEvent* e) override {
+    const bool ok = inner_.next(e);
+    if (ok && e->type == DatasetEvent::Type::kFrame && ++frames_ > stop_after_) stop_->store(true);
+    return ok;
+  }
+  const RigCalibration& calibration() const override { return inner_.calibration(); }
+  size_t numFrames() const override { return inner_.numFrames(); }
+  std::optional<std::string> groundTruthPath() const override { return inner_.groundTruthPath(); }
+  std::vector<std::string> warnings() const override { return inner_.warnings(); }
+  std::string name() const override { return inner_.name(); }
+
+ private:
+  EurocReader inner_;
+  int stop_after_, frames_ = 0;
+  std::atomic<bool>* stop_;
+};
+
+TEST(Pipeline, InterruptedRunWritesValidPartialOutputs) {
+  sim::SimOptions o;
+  o.seed = 5;
+  o.duration_s = 6.0;
+  const std::string ds = ensureSequence("room_clean_6s_seed5", o);
+  std::atomic<bool> stop{false};
+  StoppingReader reader(ds, 60, &stop);
+  Runner runner(testConfig(), reader.calibration());
+  const RunResult r = runner.run(reader, &stop);
+  EXPECT_TRUE(r.interrupted);
+  EXPECT_FALSE(r.success);
+  EXPECT_EQ(r.frames_processed, 60u);
+  EXPECT_GT(r.trajectory.size(), 30u);
+
+  SystemConfig cfg = testConfig();
+  ConfigSchema schema;
+  bindSystemConfig(schema, &cfg);
+  const fs::path out = fs::temp_directory_path() / ("gvio_partial_" + std::to_string(::getpid()));
+  const RunOutputs w = writeRunOutputs(out.string(), r, schema, ds, *reader.groundTruthPath());
+  // The trajectory reads back and says it is partial; so does the report.
+  const auto back = readTrajectory(w.trajectory);
+  EXPECT_EQ(back.size(), r.trajectory.size());
+  std::ifstream tin(w.trajectory);
+  std::string text((std::istreambuf_iterator<char>(tin)), {});
+  EXPECT_NE(text.find("partial: true"), std::string::npos);
+  std::ifstream rin(w.report);
+  const nlohmann::json rep = nlohmann::json::parse(rin);
+  EXPECT_TRUE(rep["partial"].get<bool>());
+  EXPECT_FALSE(rep["success"].get<bool>());
+  EXPECT_EQ(rep["frames"]["processed"].get<int>(), 60);
+  EXPECT_TRUE(rep.contains("ate_rmse_m"));
+  EXPECT_TRUE(rep["config"].contains("frontend.stereo.matcher"));
+  EXPECT_TRUE(fs::exists(w.plot));
+  fs::remove_all(out);
+}
+
+TEST(SystemConfig, UnknownKeysAndAblationSwitches) {
+  SystemConfig cfg;
+  EXPECT_THROW(loadSystemConfig(&cfg, "", {"frontend.stereo.matchr=klt"}), ConfigError);
+  loadSystemConfig(&cfg, "", {"frontend.stereo.matcher=klt", "frontend.verifier.mode=none",
+                              "frontend.covariance.weighting=false",
+                              "frontend.temporal.tracker=dense"});
+  EXPECT_EQ(cfg.frontend.stereo.matcher, "klt");
+  EXPECT_EQ(cfg.frontend.verifier.mode, "none");
+  EXPECT_FALSE(cfg.frontend.covariance.weighting);
+  EXPECT_EQ(cfg.frontend.temporal.tracker, "dense");
+  // Every shipped preset loads.
+  for (const char* p : {"euroc.yaml", "sim.yaml"}) {
+    SystemConfig c;
+    EXPECT_NO_THROW(loadSystemConfig(&c, std::string(GVIO_SOURCE_DIR) + "/configs/" + p, {})) << p;
+  }
+}
+
+}  // namespace
+}  // namespace gvio
