@@ -22,6 +22,7 @@ FrontendStats& FrontendStats::operator+=(const FrontendStats& o) {
   frames += o.frames;
   tracked_left += o.tracked_left;
   lost_left += o.lost_left;
+  pruned += o.pruned;
   tracked_right += o.tracked_right;
   lost_right += o.lost_right;
   rejected_temporal_right += o.rejected_temporal_right;
@@ -91,6 +92,7 @@ FrameObservations Frontend::process(const StereoFrame& frame, const std::optiona
     st.temporal_ms += t.stop();
   }
   if (have_prev_) trackTemporal(frame, R, &st);
+  if (cfg_.detector.prune_tracked) pruneTracked(&st);
   {
     ScopedTimer t(&timers_, "frontend.verify_temporal");
     if (cfg_.verifier.verify_temporal_right) verifyTemporalRight(&st);
@@ -224,6 +226,27 @@ void Frontend::trackTemporalDense(const StereoFrame& frame, FrontendStats* st) {
   }
   st->tracked_left = static_cast<int>(kept.size());
   tracks_.swap(kept);
+}
+
+void Frontend::pruneTracked(FrontendStats* st) {
+  ScopedTimer t(&timers_, "frontend.prune");
+  std::vector<cv::Point2f> pts;
+  std::vector<int> prio;
+  for (const Track& tr : tracks_) {
+    pts.push_back(toCv(tr.uv_l));
+    prio.push_back(tr.length);
+  }
+  const std::vector<uint8_t> keep = keepByGrid(pts, prio, pyr_l_[0].size(), cfg_.detector,
+                 cfg_.detector.max_per_cell + cfg_.detector.prune_cell_slack);
+  std::vector<Track> kept;
+  kept.reserve(tracks_.size());
+  for (size_t i = 0; i < tracks_.size(); ++i) {
+    if (keep[i]) kept.push_back(tracks_[i]);
+  }
+  st->pruned = static_cast<int>(tracks_.size() - kept.size());
+  st->tracked_left -= st->pruned;
+  tracks_.swap(kept);
+  st->detect_ms += t.stop();  // density control belongs to the detection budget
 }
 
 void Frontend::verifyTemporalRight(FrontendStats* st) {

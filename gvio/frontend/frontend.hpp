@@ -28,6 +28,7 @@ struct FrontendStats {
   int frames = 0;
   int tracked_left = 0;     // left features carried over from k-1
   int lost_left = 0;        // left temporal tracks that failed (the feature is dropped)
+  int pruned = 0;           // tracked features dropped by the density control (prune_tracked)
   int tracked_right = 0;    // right observations carried over by right-stream tracking
   int lost_right = 0;       // right temporal tracks that failed (only the right obs is dropped)
   int rejected_temporal_right = 0;  // tracked right observations failing the geometric check
@@ -94,6 +95,7 @@ class Frontend {
   void trackTemporal(const StereoFrame& frame, const std::optional<Mat3>& R, FrontendStats* st);
   void trackTemporalKlt(const std::optional<Mat3>& R, FrontendStats* st);
   void trackTemporalDense(const StereoFrame& frame, FrontendStats* st);
+  void pruneTracked(FrontendStats* st);
   void verifyTemporalRight(FrontendStats* st);
   void detectNew(const StereoFrame& frame, FrontendStats* st);
   void matchStereo(const StereoFrame& frame, FrontendStats* st);

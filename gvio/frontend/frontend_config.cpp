@@ -16,6 +16,10 @@ void bindFrontendConfig(ConfigSchema& s, FrontendConfig* c, const std::string& p
         "no new feature within this radius of an existing one (px)");
   s.add(p + "detector.border_px", &d.border_px, "no feature closer than this to the border (px)");
   s.add(p + "detector.max_features", &d.max_features, "cap on features per frame (0 = none)");
+  s.add(p + "detector.prune_tracked", &d.prune_tracked,
+        "drop tracked features beyond the cell budget or within the mask radius of longer tracks");
+  s.add(p + "detector.prune_cell_slack", &d.prune_cell_slack,
+        "tracked features may exceed max_per_cell by this much before pruning");
 
   KltConfig& k = c->klt;
   s.add(p + "klt.win_px", &k.win_px, "KLT window side (px)");

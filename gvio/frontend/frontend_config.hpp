@@ -18,6 +18,11 @@ struct DetectorConfig {
   int mask_radius_px = 10;       // no new feature within this radius of an existing one
   int border_px = 8;             // no feature within this distance of the image border
   int max_features = 0;          // global cap on features per frame (0 = none)
+  // Tracks drift into each other: after temporal tracking, drop the younger of features
+  // closer than mask_radius_px and those beyond max_per_cell + prune_cell_slack in a cell
+  // (longest tracks win). The slack avoids churning good tracks that just crossed a cell edge.
+  bool prune_tracked = true;
+  int prune_cell_slack = 1;
 };
 
 // Pyramidal Lucas-Kanade (paper eq. 1) for temporal tracking and for the S-KLT stereo matcher.

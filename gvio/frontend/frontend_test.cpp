@@ -52,12 +52,14 @@ TEST(Frontend, StableIdsTrackLengthsAndStereoOnRealFlight) {
     EXPECT_GT(st.features, 300);
     EXPECT_GT(double(with_right) / st.features, 0.7);
     if (f.index > 0) {
-      EXPECT_GT(double(st.tracked_left) / prev_len.size(), 0.8);
+      // KLT survival (pruning drops tracks on purpose).
+      EXPECT_GT(double(st.tracked_left + st.pruned) / prev_len.size(), 0.8);
+      EXPECT_EQ(st.lost_left + st.tracked_left + st.pruned, static_cast<int>(prev_len.size()));
     }
-    std::printf("frame %d: %d features (%d tracked, %d new), %d with right (%d tracked right, "
+    std::printf("frame %d: %d features (%d tracked, %d pruned, %d new), %d with right (%d tracked right, "
                 "%d lost right, %d temporal rejected), stereo %d/%d accepted (unc %d, epi %d, "
                 "depth %d, invalid %d)\n",
-                f.index, st.features, st.tracked_left, st.new_features, st.with_right,
+                f.index, st.features, st.tracked_left, st.pruned, st.new_features, st.with_right,
                 st.tracked_right, st.lost_right, st.rejected_temporal_right, st.stereo.accepted,
                 st.stereo.checked, st.stereo.rejected_uncertainty, st.stereo.rejected_epipolar,
                 st.stereo.rejected_depth, st.stereo.invalid);
@@ -258,7 +260,7 @@ TEST(FrontendConfig, BindsEveryFieldWithDocs) {
   FrontendConfig cfg;
   bindFrontendConfig(schema, &cfg);
   const auto keys = schema.keys();
-  EXPECT_EQ(keys.size(), 38u);  // every field of FrontendConfig
+  EXPECT_EQ(keys.size(), 40u);  // every field of FrontendConfig
   for (const std::string& k : keys) EXPECT_EQ(k.rfind("frontend.", 0), 0u) << k;
   schema.applyOverride("frontend.detector.cell_px=40");
   schema.applyOverride("frontend.stereo.matcher=klt");

@@ -103,4 +103,30 @@ std::vector<cv::Point2f> GridDetector::detect(const cv::Mat& img,
   return out;
 }
 
+std::vector<uint8_t> keepByGrid(const std::vector<cv::Point2f>& pts,
+                                const std::vector<int>& priority, const cv::Size& size,
+                                const DetectorConfig& cfg, int cell_cap) {
+  if (pts.size() != priority.size()) throw std::invalid_argument("keepByGrid: size mismatch");
+  const int cols = (size.width + cfg.cell_px - 1) / cfg.cell_px;
+  const int rows = (size.height + cfg.cell_px - 1) / cfg.cell_px;
+  std::vector<size_t> order(pts.size());
+  for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::stable_sort(order.begin(), order.end(),
+                   [&](size_t a, size_t b) { return priority[a] > priority[b]; });
+  std::vector<int> count(static_cast<size_t>(cols) * rows, 0);
+  cv::Mat mask(size, CV_8UC1, cv::Scalar(255));
+  std::vector<uint8_t> keep(pts.size(), 0);
+  const int r = cfg.mask_radius_px;
+  for (size_t i : order) {
+    const cv::Point ip(cvRound(pts[i].x), cvRound(pts[i].y));
+    if (ip.x < 0 || ip.y < 0 || ip.x >= size.width || ip.y >= size.height) continue;
+    int& c = count[(ip.y / cfg.cell_px) * cols + ip.x / cfg.cell_px];
+    if (c >= cell_cap || mask.at<uint8_t>(ip) == 0) continue;
+    ++c;
+    keep[i] = 1;
+    if (r > 0) cv::circle(mask, ip, r, cv::Scalar(0), -1);
+  }
+  return keep;
+}
+
 }  // namespace gvio

@@ -36,4 +36,12 @@ class GridDetector {
   std::vector<int> thresholds_;
 };
 
+// Density control of tracked features (tracks drift into each other's cells): visits points in
+// order of decreasing priority (e.g. track length) and keeps one when its cell holds fewer
+// than `cell_cap` kept points and no kept point lies within cfg.mask_radius_px. Returns a
+// keep-flag per point. Points outside the image are dropped.
+std::vector<uint8_t> keepByGrid(const std::vector<cv::Point2f>& pts,
+                                const std::vector<int>& priority, const cv::Size& size,
+                                const DetectorConfig& cfg, int cell_cap);
+
 }  // namespace gvio

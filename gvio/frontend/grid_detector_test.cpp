@@ -138,3 +138,27 @@ TEST(GridDetector, GlobalCap) {
 
 }  // namespace
 }  // namespace gvio
+
+namespace gvio {
+namespace {
+
+TEST(KeepByGrid, LongestTracksWinCellsAndMaskRadius) {
+  DetectorConfig cfg;
+  cfg.cell_px = 35;
+  cfg.max_per_cell = 2;
+  cfg.mask_radius_px = 10;
+  const cv::Size size(100, 100);
+  // Cell (0,0): four points, two of them too close to each other.
+  const std::vector<cv::Point2f> pts = {{5, 5}, {8, 6}, {30, 30}, {20, 5}, {50, 50}, {-1, 3}};
+  const std::vector<int> prio = {1, 9, 5, 3, 1, 10};
+  const auto keep = keepByGrid(pts, prio, size, cfg, 2);
+  // Order: (-1,3) outside -> dropped; (8,6) p9 kept; (30,30) p5 kept (cell full now);
+  // (20,5) p3 dropped (cell full); (5,5) p1 dropped (within 10 px of (8,6)); (50,50) kept.
+  EXPECT_EQ(keep, (std::vector<uint8_t>{0, 1, 1, 0, 1, 0}));
+  EXPECT_THROW(keepByGrid(pts, {1}, size, cfg, 2), std::invalid_argument);
+  // A larger cap keeps (20,5) too.
+  EXPECT_EQ(keepByGrid(pts, prio, size, cfg, 3), (std::vector<uint8_t>{0, 1, 1, 1, 1, 0}));
+}
+
+}  // namespace
+}  // namespace gvio

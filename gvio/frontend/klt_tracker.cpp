@@ -47,11 +47,12 @@ KltResult trackKlt(const Pyramid& from, const Pyramid& to, const std::vector<cv:
   std::vector<float> err;
   cv::calcOpticalFlowPyrLK(from, to, pts, r.pts, st_fw, err, win, cfg.pyr_levels, term, flags,
                            cfg.min_eig);
-  // Backward pass from the result, starting at the original points (they are the answer
-  // when the track is right, so this converges fast and makes the check tight).
+  // Backward pass from the result, starting at the original points: they are the answer
+  // when the track is right, so one pyramid level above the base suffices (a wrong track
+  // does not come back within fb_max_px either way) and costs half of a full pass.
   std::vector<cv::Point2f> back = pts;
-  cv::calcOpticalFlowPyrLK(to, from, r.pts, back, st_bw, err, win, cfg.pyr_levels, term,
-                           cv::OPTFLOW_USE_INITIAL_FLOW, cfg.min_eig);
+  cv::calcOpticalFlowPyrLK(to, from, r.pts, back, st_bw, err, win, std::min(1, cfg.pyr_levels),
+                           term, cv::OPTFLOW_USE_INITIAL_FLOW, cfg.min_eig);
   const cv::Mat& base = to[0];
   const double w = base.cols, h = base.rows;
   for (size_t i = 0; i < n; ++i) {
