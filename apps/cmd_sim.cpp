@@ -1,16 +1,53 @@
+// `gvio sim`: a synthetic stereo-inertial sequence in EuRoC's layout (docs/simulator.md).
 #include <cstdio>
+#include <memory>
 
 #include "apps/commands.hpp"
+#include "gvio/sim/simulator.hpp"
 
 namespace gvio::cli {
 
-// Placeholder until the module behind it lands.
 void addSim(CLI::App& app, ExitCode* rc) {
-  auto* cmd = app.add_subcommand("sim", "(not yet available)");
-  cmd->allow_extras();
-  cmd->callback([rc] {
-    std::fprintf(stderr, "gvio sim: not implemented yet\n");
-    rc->value = 2;
+  auto* cmd = app.add_subcommand(
+      "sim", "Simulate a stereo-inertial sequence in EuRoC's ASL layout (exact ground truth)");
+  struct Args {
+    sim::SimOptions o;
+    std::string scene = "room", motion = "medium", degrade;
+  };
+  auto args = std::make_shared<Args>();
+  cmd->add_option("--out", args->o.out_dir, "Output folder (gets mav0/ and README.md)")
+      ->required();
+  cmd->add_option("--seed", args->o.seed, "Random seed (same seed, same bytes)")
+      ->capture_default_str();
+  cmd->add_option("--duration", args->o.duration_s, "Seconds to simulate")->capture_default_str();
+  cmd->add_option("--scene", args->scene, "room | street")->capture_default_str();
+  cmd->add_option("--motion", args->motion, "slow | medium | fast (EuRoC easy/medium/difficult)")
+      ->capture_default_str();
+  cmd->add_option("--trajectory", args->o.trajectory_file,
+                  "Render along a recorded trajectory (TUM or EuRoC ground-truth CSV)");
+  cmd->add_option("--imu-from", args->o.imu_from,
+                  "Use this dataset's real IMU (with --trajectory of the same sequence)");
+  cmd->add_option("--degrade", args->degrade,
+                  "name[:strength][@t0-t1],... names: blur illumination flicker exposure "
+                  "lowlight dynamic occlusion lowtexture");
+  cmd->add_flag("--noise-free", args->o.noise_free, "No IMU or image noise, zero biases");
+  cmd->add_flag("--truth", args->o.truth, "Also write per-frame depth (mav0/truth/depth)");
+  cmd->add_option("--standstill", args->o.standstill_s, "Seconds standing still at the start")
+      ->capture_default_str();
+  cmd->add_option("--threads", args->o.threads, "Rendering threads")->capture_default_str();
+  cmd->callback([args, rc] {
+    sim::SimOptions o = args->o;
+    o.scene = sim::parseSceneKind(args->scene);
+    o.motion = sim::parseMotionPreset(args->motion);
+    o.degradations = sim::parseDegradations(args->degrade);
+    const sim::SimSummary s = sim::simulate(o);
+    std::printf(
+        "gvio sim: wrote %s: %d stereo frames, %zu IMU samples; %s; mean speed %.2f m/s, max "
+        "angular rate %.2f rad/s; setup %.1f s, rendering %.1f s (%.1f ms per image)\n",
+        o.out_dir.c_str(), s.frames, s.imu_samples, s.world.c_str(), s.motion.mean_speed,
+        s.motion.max_angular_rate, s.setup_seconds, s.render_seconds,
+        1e3 * s.render_seconds / std::max(1, 2 * s.frames));
+    rc->value = 0;
   });
 }
 

@@ -20,6 +20,13 @@ struct CameraRays {
   std::vector<float> centres;      // bearing of each pixel centre, (y * width + x) * 3
   std::vector<float> pixel_angle;  // angular size of one pixel at its centre (rad)
   std::vector<uint8_t> valid;      // 0 where the lens model cannot unproject the pixel
+  // Cones bounding the sample rays of each tile (kTile x kTile pixels) and super-tile
+  // (kSuper x kSuper): axis (3 floats), cos and sin of the half-angle. The renderer tests the
+  // objects' bounding spheres against them once per frame, so each ray only meets the few
+  // boxes that can lie in its tile (the "tile culling" of real-time ray casters).
+  static constexpr int kTile = 8, kSuper = 32;
+  int tiles_x = 0, tiles_y = 0, supers_x = 0, supers_y = 0;
+  std::vector<float> tile_cone, super_cone;  // 5 floats per (super-)tile
 };
 // Sub-sample j sits at pixel offset ((j % s) + 0.5) / s - 0.5 (and likewise in y), pixel
 // centres at integer coordinates (the CameraModel convention).

@@ -120,6 +120,7 @@ TEST(Renderer, RenderedEdgeLandsWhereTheEdgeProjects) {
     Texture t;
     for (int s = 16; s >= 1; s /= 2) t.levels.push_back(cv::Mat(s, s, CV_8U, cv::Scalar(value)));
     t.mean = value / 255.0f;
+    t.finalize();
     return t;
   };
   World w;

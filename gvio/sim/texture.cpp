@@ -1,6 +1,7 @@
 #include "gvio/sim/texture.hpp"
 
 #include <opencv2/imgproc.hpp>
+#include <cmath>
 #include <stdexcept>
 
 #include "gvio/sim/rng.hpp"
@@ -33,8 +34,13 @@ void addNoise(Canvas* c, double cell_m, double amp, Rng* rng) {
   const int w = std::max(2, static_cast<int>(c->width() / cell_m) + 1);
   const int h = std::max(2, static_cast<int>(c->height() / cell_m) + 1);
   cv::Mat small(h, w, CV_32F);
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x) small.at<float>(y, x) = static_cast<float>(amp * rng->normal());
+  // Uniform cells with the variance of N(0, amp^2): no transcendental per cell (textures have
+  // millions of them), and the bicubic upsampling makes the field look Gaussian anyway.
+  const double k = amp * std::sqrt(12.0);
+  for (int y = 0; y < h; ++y) {
+    float* row = small.ptr<float>(y);
+    for (int x = 0; x < w; ++x) row[x] = static_cast<float>(k * (rng->uniform() - 0.5));
+  }
   if (w >= c->img.cols && h >= c->img.rows) {
     c->img += small(cv::Rect(0, 0, c->img.cols, c->img.rows));
     return;
@@ -231,6 +237,7 @@ Texture makeTexture(TextureKind kind, double width_m, double height_m, double te
     t.levels.push_back(next);
     level = next;
   }
+  t.finalize();
   return t;
 }
 

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <string>
 #include <vector>
 
@@ -36,23 +37,49 @@ struct Texture {
 
   // Bilinear lookup with wrap-around at surface coordinates (u, v) in metres; `footprint`
   // is the metric size of the sample (picks the mip level). Returns albedo in [0, 1].
+  // Call finalize() after filling `levels` (makeTexture does).
   inline float sample(float u, float v, float footprint) const;
+  void finalize();
+
+ private:
+  // Flat per-level view for the hot loop (the cv::Mat data stays shared and alive).
+  struct Level {
+    const uint8_t* data = nullptr;
+    size_t step = 0;
+    int wmask = 0, hmask = 0;
+    float su = 0, sv = 0;  // texels per metre
+  };
+  Level fast_[24];
+  int n_levels_ = 0;
+  float inv_texel_ = 100.0f;
 };
+
+inline void Texture::finalize() {
+  n_levels_ = std::min<int>(static_cast<int>(levels.size()), 24);
+  for (int l = 0; l < n_levels_; ++l) {
+    const float scale = 1.0f / static_cast<float>(1 << l);
+    fast_[l] = {levels[l].ptr<uint8_t>(0), levels[l].step[0], levels[l].cols - 1,
+                levels[l].rows - 1, scale / texel_u, scale / texel_v};
+  }
+  inv_texel_ = 1.0f / std::max(texel_u, texel_v);
+}
 
 float Texture::sample(float u, float v, float footprint) const {
   int level = 0;
-  const float r = footprint / std::max(texel_u, texel_v);
-  if (r >= 2.0f) level = std::min(std::ilogb(r), static_cast<int>(levels.size()) - 1);
-  const cv::Mat& m = levels[level];
-  const float scale = 1.0f / static_cast<float>(1 << level);
-  const float x = u * scale / texel_u - 0.5f, y = v * scale / texel_v - 0.5f;
+  const float r = footprint * inv_texel_;
+  if (r >= 2.0f) {  // floor(log2 r) from the float's exponent bits
+    uint32_t bits;
+    std::memcpy(&bits, &r, 4);
+    level = std::min(static_cast<int>(bits >> 23) - 127, n_levels_ - 1);
+  }
+  const Level& m = fast_[level];
+  const float x = u * m.su - 0.5f, y = v * m.sv - 0.5f;
   const float fx0 = std::floor(x), fy0 = std::floor(y);
   const int ix = static_cast<int>(fx0), iy = static_cast<int>(fy0);
   const float fx = x - fx0, fy = y - fy0;
-  const int wm = m.cols - 1, hm = m.rows - 1;  // power-of-two sizes: wrap with a mask
-  const int x0 = ix & wm, x1 = (ix + 1) & wm;
-  const uint8_t* r0 = m.ptr<uint8_t>(iy & hm);
-  const uint8_t* r1 = m.ptr<uint8_t>((iy + 1) & hm);
+  const int x0 = ix & m.wmask, x1 = (ix + 1) & m.wmask;  // power-of-two sizes: wrap by mask
+  const uint8_t* r0 = m.data + static_cast<size_t>(iy & m.hmask) * m.step;
+  const uint8_t* r1 = m.data + static_cast<size_t>((iy + 1) & m.hmask) * m.step;
   const float a = r0[x0] + fx * (r0[x1] - r0[x0]);
   const float b = r1[x0] + fx * (r1[x1] - r1[x0]);
   return (a + fy * (b - a)) * (1.0f / 255.0f);

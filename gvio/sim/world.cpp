@@ -420,4 +420,87 @@ RayHit World::intersect(const V3f& o, const V3f& d, float t_max,
   return hit;
 }
 
+RayHit World::intersectCandidates(const float* o, const float* d, const Box* const* cand,
+                                  int n) const {
+  RayHit hit;
+  float best = 1e4f;
+  const float inv[3] = {1.0f / d[0], 1.0f / d[1], 1.0f / d[2]};
+  if (has_room) {
+    const float* lo = room.lo.data();
+    const float* hi = room.hi.data();
+    int axis = -1;
+    for (int a = 0; a < 3; ++a) {
+      if (d[a] == 0.0f) continue;
+      const float ta = ((d[a] > 0 ? hi[a] : lo[a]) - o[a]) * inv[a];
+      if (ta < best) {
+        best = ta;
+        axis = a;
+      }
+    }
+    if (axis >= 0) {
+      const int face = 2 * axis + (d[axis] > 0 ? 1 : 0);
+      const float p[3] = {o[0] + best * d[0] - lo[0], o[1] + best * d[1] - lo[1],
+                          o[2] + best * d[2] - lo[2]};
+      hit.t = best;
+      hit.surface = room.texture[face];
+      hit.shade = room.shade[face];
+      hit.u = axis == 0 ? p[1] : p[0];
+      hit.v = axis == 2 ? p[1] : p[2];
+      hit.cos_incidence = std::abs(d[axis]);
+    }
+  }
+  if (has_ground && d[2] < 0.0f) {
+    const float t = (ground_z - o[2]) * inv[2];
+    if (t > 0.0f && t < best) {
+      best = t;
+      hit.t = t;
+      hit.surface = ground_texture;
+      hit.shade = ground_shade;
+      hit.u = o[0] + t * d[0];
+      hit.v = o[1] + t * d[1];
+      hit.cos_incidence = -d[2];
+    }
+  }
+  const Box* best_box = nullptr;
+  int best_axis = 0;
+  for (int k = 0; k < n; ++k) {
+    const float* lo = cand[k]->lo.data();
+    const float* hi = cand[k]->hi.data();
+    float t0 = 0.0f, t1 = best;
+    int axis = 0;
+    bool miss = false;
+    for (int a = 0; a < 3; ++a) {
+      float ta = (lo[a] - o[a]) * inv[a], tb = (hi[a] - o[a]) * inv[a];
+      if (ta > tb) std::swap(ta, tb);
+      if (ta > t0) {
+        t0 = ta;
+        axis = a;
+      }
+      t1 = tb < t1 ? tb : t1;
+      if (t0 > t1) {
+        miss = true;
+        break;
+      }
+    }
+    if (!miss && t0 > 1e-5f && t0 < best) {
+      best = t0;
+      best_box = cand[k];
+      best_axis = axis;
+    }
+  }
+  if (best_box) {
+    const int face = 2 * best_axis + (d[best_axis] > 0 ? 0 : 1);
+    const float* lo = best_box->lo.data();
+    const float p[3] = {o[0] + best * d[0] - lo[0], o[1] + best * d[1] - lo[1],
+                        o[2] + best * d[2] - lo[2]};
+    hit.t = best;
+    hit.surface = best_box->texture[face];
+    hit.shade = best_box->shade[face];
+    hit.u = best_axis == 0 ? p[1] : p[0];
+    hit.v = best_axis == 2 ? p[1] : p[2];
+    hit.cos_incidence = std::abs(d[best_axis]);
+  }
+  return hit;
+}
+
 }  // namespace gvio::sim

@@ -62,6 +62,10 @@ struct World {
   // `extra` boxes (moving bodies at this instant). Thread-safe (const).
   RayHit intersect(const Eigen::Vector3f& o, const Eigen::Vector3f& d, float t_max = 1e4f,
                    const std::vector<Box>* extra = nullptr) const;
+  // Same against the room, the ground and only the `n` listed boxes (the renderer's per-tile
+  // candidates). o, d: 3 floats each.
+  RayHit intersectCandidates(const float* o, const float* d, const Box* const* boxes,
+                             int n) const;
 };
 
 struct WorldOptions {

@@ -1,0 +1,75 @@
+#pragma once
+// Controllable image degradations (`--degrade name[:strength][@t0-t1],...`) and the sensor
+// model that turns rendered radiance into 8-bit pixels (gain, lens blobs, shot + read noise).
+#include <opencv2/core.hpp>
+#include <cstdint>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "gvio/sim/trajectory.hpp"
+#include "gvio/sim/world.hpp"
+
+namespace gvio::sim {
+
+// One requested degradation; strength in [0, 1]; active on [t0, t1] (seconds from the start,
+// 0.3 s linear ramps at the window's edges). No window: the whole sequence, except
+// `lowtexture`, which without a window fades textures in 4 s segments every 10 s from t = 5 s.
+struct Degradation {
+  std::string name;
+  double strength = 0.5;
+  double t0 = -std::numeric_limits<double>::infinity();
+  double t1 = std::numeric_limits<double>::infinity();
+  bool has_window = false;
+};
+
+// Names: blur, illumination, flicker, exposure, lowlight, dynamic, occlusion, lowtexture.
+// Throws std::invalid_argument naming the bad item ("fog", "blur:2", "blur@3").
+std::vector<Degradation> parseDegradations(const std::string& list);
+std::string toString(const std::vector<Degradation>& list);
+
+struct SensorNoise {
+  bool noise_free = false;
+  double read_sigma_dn = 1.0;   // read noise (DN) without lowlight
+  double shot_dn_per_e = 0.05;  // shot noise variance per DN of signal (DN), without lowlight
+};
+
+class DegradationModel {
+ public:
+  DegradationModel() = default;
+  // Draws dynamic bodies along `traj` (they cross in front of the camera) and lens blobs.
+  // Adds the moving bodies' textures to `world` (call before building the Renderer).
+  DegradationModel(std::vector<Degradation> list, uint64_t seed, const SplineTrajectory& traj,
+                   const SE3& T_b_c0, double duration_s, int width, int height,
+                   const SensorNoise& noise, World* world);
+
+  // Effective strength of `name` at time t (0 when not requested or outside its window).
+  double weight(const std::string& name, double t) const;
+  // Motion blur: exposure times (seconds, relative to the frame time) of the sub-renders that
+  // are averaged; {0} without blur.
+  std::vector<double> exposureOffsets(double t) const;
+  float textureContrast(double t) const;
+  // Moving bodies at time t (world frame). Empty without `dynamic`.
+  std::vector<Box> dynamicBodies(double t) const;
+  // Radiance -> 8-bit: gain (illumination, flicker, exposure, lowlight), lens blobs
+  // (occlusion), shot and read noise, quantisation. Deterministic in (seed, frame, cam).
+  void finishImage(int cam, int frame, double t, const cv::Mat& radiance, cv::Mat* out) const;
+  float gain(int cam, int frame, double t) const;
+
+  const std::vector<Degradation>& list() const { return list_; }
+
+ private:
+  struct Body {
+    Vec3 centre0, velocity, half_size;
+    double t_cross;
+    int texture[6];
+  };
+  std::vector<Degradation> list_;
+  uint64_t seed_ = 0;
+  SensorNoise noise_;
+  std::vector<Body> bodies_;
+  cv::Mat blob_alpha_[2];          // CV_32F lens-blob opacity per camera (empty: none)
+  std::vector<float> normals_;     // table of standard normals for fast pixel noise
+};
+
+}  // namespace gvio::sim

@@ -1,0 +1,258 @@
+#include "gvio/sim/simulator.hpp"
+
+#include <opencv2/imgcodecs.hpp>
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <mutex>
+#include <sstream>
+#include <stdexcept>
+#include <thread>
+
+#include "gvio/io/trajectory_io.hpp"
+#include "gvio/sim/imu_synth.hpp"
+#include "gvio/sim/renderer.hpp"
+#include "gvio/sim/truth.hpp"
+
+namespace gvio::sim {
+namespace fs = std::filesystem;
+namespace {
+
+double secondsSince(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+std::ofstream openOut(const fs::path& p) {
+  std::ofstream o(p);
+  if (!o) throw std::runtime_error(p.string() + ": cannot write file");
+  return o;
+}
+
+// Real IMU rows of <dataset>/mav0/imu0/data.csv within [t0, t1].
+std::vector<ImuSample> readRealImu(const std::string& dataset, TimeNs t0, TimeNs t1) {
+  fs::path p = fs::path(dataset) / "mav0" / "imu0" / "data.csv";
+  if (!fs::exists(p)) p = fs::path(dataset) / "imu0" / "data.csv";
+  std::ifstream in(p);
+  if (!in) throw std::runtime_error(p.string() + ": cannot open IMU file (--imu-from)");
+  std::vector<ImuSample> out;
+  std::string line;
+  size_t line_no = 0;
+  while (std::getline(in, line)) {
+    ++line_no;
+    if (line.empty() || line[0] == '#') continue;
+    std::replace(line.begin(), line.end(), ',', ' ');
+    std::istringstream ss(line);
+    ImuSample s;
+    if (!(ss >> s.t >> s.gyro.x() >> s.gyro.y() >> s.gyro.z() >> s.accel.x() >> s.accel.y() >>
+          s.accel.z())) {
+      throw std::runtime_error(p.string() + ":" + std::to_string(line_no) + ": malformed row");
+    }
+    if (s.t >= t0 && s.t <= t1) out.push_back(s);
+  }
+  if (out.empty()) {
+    throw std::runtime_error(p.string() + ": no IMU samples within the simulated time range (" +
+                             formatTimeSec(t0) + " .. " + formatTimeSec(t1) +
+                             "); use --trajectory with the same sequence's ground truth");
+  }
+  return out;
+}
+
+void writeImuCsv(const fs::path& p, const std::vector<ImuSample>& imu) {
+  std::ofstream o = openOut(p);
+  o << "#timestamp [ns],w_RS_S_x [rad s^-1],w_RS_S_y [rad s^-1],w_RS_S_z [rad s^-1],"
+       "a_RS_S_x [m s^-2],a_RS_S_y [m s^-2],a_RS_S_z [m s^-2]\n";
+  o << std::setprecision(17);
+  for (const ImuSample& s : imu) {
+    o << s.t << ',' << s.gyro.x() << ',' << s.gyro.y() << ',' << s.gyro.z() << ',' << s.accel.x()
+      << ',' << s.accel.y() << ',' << s.accel.z() << '\n';
+  }
+}
+
+void writeStaticYamls(const fs::path& mav0, const RigCalibration& rig) {
+  openOut(mav0 / "body.yaml") << "%YAML:1.0\ncomment: gvio simulator (EuRoC-like MAV body)\n";
+  writeEurocCameraYaml((mav0 / "cam0" / "sensor.yaml").string(), rig.stereo.camera(0),
+                       rig.stereo.T_b_c(0), rig.stereo.rate_hz(), "VI-Sensor cam0 (MT9M034)");
+  writeEurocCameraYaml((mav0 / "cam1" / "sensor.yaml").string(), rig.stereo.camera(1),
+                       rig.stereo.T_b_c(1), rig.stereo.rate_hz(), "VI-Sensor cam1 (MT9M034)");
+  writeEurocImuYaml((mav0 / "imu0" / "sensor.yaml").string(), rig.imu);
+  openOut(mav0 / "state_groundtruth_estimate0" / "sensor.yaml")
+      << "%YAML:1.0\n# General sensor definitions.\nsensor_type: visual-inertial\n"
+         "comment: The simulator's exact state (pose, velocity, biases) at the IMU times.\n\n"
+         "# Sensor extrinsics wrt. the body-frame. This is the transformation of the\n"
+         "# tracking prima to the body frame.\nT_BS:\n  cols: 4\n  rows: 4\n"
+         "  data: [1.0, 0.0, 0.0, 0.0,\n         0.0, 1.0, 0.0, 0.0,\n"
+         "         0.0, 0.0, 1.0, 0.0,\n         0.0, 0.0, 0.0, 1.0]\n";
+}
+
+void writeReadme(const fs::path& dir, const SimOptions& o, const World& world,
+                 const TrajectoryStats& st, int frames, size_t imu, const RigCalibration& rig) {
+  std::ofstream r = openOut(dir / "README.md");
+  r << "# gvio simulated sequence\n\n"
+    << "| | |\n|---|---|\n"
+    << "| seed | " << o.seed << " |\n"
+    << "| world | " << world.description << " |\n"
+    << "| motion | "
+    << (o.trajectory_file.empty() ? toString(o.motion) : "recorded: " + o.trajectory_file)
+    << " (mean speed " << st.mean_speed << " m/s, max " << st.max_speed
+    << " m/s, max angular rate " << st.max_angular_rate << " rad/s, length " << st.length
+    << " m) |\n"
+    << "| standstill | " << (o.trajectory_file.empty() ? o.standstill_s : 0.0) << " s |\n"
+    << "| duration | " << o.duration_s << " s, " << frames << " stereo frames at "
+    << o.camera_rate_hz << " Hz, " << imu << " IMU samples at " << o.imu_rate_hz << " Hz |\n"
+    << "| IMU | " << (o.imu_from.empty() ? "synthesized from the trajectory" : "real, from " + o.imu_from)
+    << (o.noise_free ? ", noise-free" : ", ADIS16448 noise densities (imu0/sensor.yaml)") << " |\n"
+    << "| images | " << (o.noise_free ? "noise-free" : "shot + read noise") << ", "
+    << o.supersample << "x" << o.supersample << " supersampling |\n"
+    << "| degradations | " << toString(o.degradations) << " |\n"
+    << "| calibration | EuRoC MAV rig (cam0/cam1/imu0 sensor.yaml), baseline "
+    << rig.stereo.baseline() << " m |\n"
+    << "| truth | " << (o.truth ? "mav0/truth/depth/<ns>.bin (cam0 z, GVD1 format)" : "no")
+    << " |\n\nGround truth: mav0/state_groundtruth_estimate0/data.csv (body = IMU frame, "
+       "gravity -9.81 m/s^2 along world z).\n";
+}
+
+}  // namespace
+
+SimSummary simulate(const SimOptions& o) {
+  const auto t_setup = std::chrono::steady_clock::now();
+  if (o.out_dir.empty()) throw std::invalid_argument("simulate: no output folder");
+  if (!(o.duration_s > 0.0)) throw std::invalid_argument("simulate: duration must be > 0");
+  const RigCalibration rig = eurocRig();
+  const bool recorded = !o.trajectory_file.empty();
+
+  // 1. Motion, then a world that keeps objects off the path.
+  SplineTrajectory traj;
+  double duration = o.duration_s;
+  if (recorded) {
+    const std::vector<StampedPose> poses = readTrajectory(o.trajectory_file);
+    traj = fitTrajectory(poses, o.duration_s + 0.5);
+    duration = std::min(o.duration_s, traj.endSec() - 0.05);
+    if (duration <= 0.1) throw std::runtime_error(o.trajectory_file + ": trajectory too short");
+  } else {
+    traj = makeTrajectory(o.motion, o.seed, duration, sceneFlightBox(o.scene, o.seed),
+                          o.standstill_s);
+    traj.setOrigin(o.start_ns);
+  }
+  std::vector<Vec3> path;
+  for (double t = 0.0; t <= duration + 0.3; t += 0.05) path.push_back(traj.pose(t).translation());
+  WorldOptions wo;
+  wo.texel_m = o.texel_m;
+  wo.fit_to_path = recorded;
+  World world = makeWorld(o.scene, o.seed, path, wo);
+  const int w = rig.stereo.camera(0).width(), h = rig.stereo.camera(0).height();
+  SensorNoise noise;
+  noise.noise_free = o.noise_free;
+  const DegradationModel deg(o.degradations, o.seed, traj, rig.stereo.T_b_c(0), duration, w, h,
+                             noise, &world);
+  world.finalize();
+  const Renderer renderer(world, rig.stereo, o.supersample);
+
+  // 2. IMU and ground truth at 200 Hz.
+  const TimeNs t0 = traj.origin();
+  const TimeNs t_end = t0 + secToNs(duration);
+  ImuSynthResult imu = synthesizeImu(traj, t0, t_end, o.imu_rate_hz, rig.imu, o.noise_free, o.seed);
+  std::vector<GroundTruthState> gt = groundTruthStates(traj, imu);
+  if (!o.imu_from.empty()) {
+    imu.samples = readRealImu(o.imu_from, t0, t_end);
+    for (GroundTruthState& g : gt) g.b_g = g.b_a = Vec3::Zero();  // unknown for real data
+  }
+
+  const fs::path dir(o.out_dir), mav0 = dir / "mav0";
+  for (const char* sub : {"cam0/data", "cam1/data", "imu0", "state_groundtruth_estimate0"})
+    fs::create_directories(mav0 / sub);
+  if (o.truth) fs::create_directories(mav0 / "truth" / "depth");
+  bool masks = false;
+  for (const Degradation& d : o.degradations) masks |= o.truth && d.name == "dynamic";
+  if (masks) fs::create_directories(mav0 / "truth" / "dynamic");
+
+  SimSummary sum;
+  sum.world = world.description;
+  sum.motion = trajectoryStats(traj, recorded ? 0.0 : std::min(o.standstill_s, duration), duration);
+  sum.setup_seconds = secondsSince(t_setup);
+
+  // 3. Frames, rendered on `threads` workers (one frame each at a time; per-frame noise
+  // streams make the bytes independent of the scheduling).
+  const TimeNs frame_step = static_cast<TimeNs>(std::llround(1e9 / o.camera_rate_hz));
+  const int n_frames = static_cast<int>(std::floor(nsToSec(t_end - t0) * o.camera_rate_hz)) + 1;
+  const auto t_render = std::chrono::steady_clock::now();
+  std::atomic<int> next{0};
+  std::mutex err_mu;
+  std::string error;
+  const std::vector<int> png = {cv::IMWRITE_PNG_COMPRESSION, o.png_compression};
+  auto worker = [&] {
+    cv::Mat rad, acc, depth, img;
+    for (int k = next++; k < n_frames; k = next++) {
+      try {
+        const TimeNs t_ns = t0 + k * frame_step;
+        const double t = traj.toSec(t_ns);
+        const std::string name = std::to_string(t_ns);
+        FrameScene scene;
+        scene.texture_contrast = deg.textureContrast(t);
+        for (int c = 0; c < 2; ++c) {
+          const std::vector<double> offsets = deg.exposureOffsets(t);
+          acc = cv::Mat::zeros(h, w, CV_32F);
+          for (double dt : offsets) {  // motion blur: average over the exposure
+            const std::vector<Box> bodies = deg.dynamicBodies(t + dt);
+            scene.dynamic = &bodies;
+            const bool want_depth = c == 0 && o.truth && dt == offsets[offsets.size() / 2];
+            renderer.render(c, traj.pose(t + dt) * rig.stereo.T_b_c(c), scene, &rad,
+                            want_depth ? &depth : nullptr);
+            acc += rad;
+          }
+          acc /= static_cast<double>(offsets.size());
+          deg.finishImage(c, k, t, acc, &img);
+          const fs::path p = mav0 / ("cam" + std::to_string(c)) / "data" / (name + ".png");
+          if (!cv::imwrite(p.string(), img, png)) throw std::runtime_error(p.string() + ": write failed");
+        }
+        if (o.truth) {
+          if (deg.exposureOffsets(t).size() % 2 == 0) {  // no sub-render exactly at t
+            FrameScene s0 = scene;
+            const std::vector<Box> bodies = deg.dynamicBodies(t);
+            s0.dynamic = &bodies;
+            renderer.render(0, traj.pose(t) * rig.stereo.T_b_c(0), s0, &rad, &depth);
+          }
+          writeDepthImage((mav0 / "truth" / "depth" / (name + ".bin")).string(), depth);
+          if (masks) {
+            // Pixels whose depth changes when the moving bodies are removed.
+            cv::Mat still_rad, still_depth;
+            renderer.render(0, traj.pose(t) * rig.stereo.T_b_c(0), FrameScene{}, &still_rad,
+                            &still_depth);
+            cv::Mat mask = cv::abs(still_depth - depth) > 1e-4f;
+            cv::imwrite((mav0 / "truth" / "dynamic" / (name + ".png")).string(), mask, png);
+          }
+        }
+      } catch (const std::exception& e) {
+        std::lock_guard<std::mutex> lock(err_mu);
+        if (error.empty()) error = e.what();
+        next = n_frames;
+      }
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int i = 0; i < std::max(1, o.threads); ++i) pool.emplace_back(worker);
+  for (auto& th : pool) th.join();
+  if (!error.empty()) throw std::runtime_error(error);
+  sum.render_seconds = secondsSince(t_render);
+
+  // 4. Indexes and calibration last.
+  for (int c = 0; c < 2; ++c) {
+    std::ofstream csv = openOut(mav0 / ("cam" + std::to_string(c)) / "data.csv");
+    csv << "#timestamp [ns],filename\n";
+    for (int k = 0; k < n_frames; ++k) {
+      const std::string name = std::to_string(t0 + k * frame_step);
+      csv << name << ',' << name << ".png\n";
+    }
+  }
+  writeImuCsv(mav0 / "imu0" / "data.csv", imu.samples);
+  writeEurocGroundTruth((mav0 / "state_groundtruth_estimate0" / "data.csv").string(), gt);
+  writeStaticYamls(mav0, rig);
+  sum.frames = n_frames;
+  sum.imu_samples = imu.samples.size();
+  writeReadme(dir, o, world, sum.motion, n_frames, imu.samples.size(), rig);
+  return sum;
+}
+
+}  // namespace gvio::sim

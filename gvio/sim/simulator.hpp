@@ -1,0 +1,55 @@
+#pragma once
+// `gvio sim`: writes a synthetic stereo-inertial dataset in EuRoC's ASL layout
+//   DIR/README.md                                 what was simulated (seed, world, motion...)
+//   DIR/mav0/body.yaml
+//   DIR/mav0/cam{0,1}/data.csv, data/<ns>.png, sensor.yaml
+//   DIR/mav0/imu0/data.csv, sensor.yaml
+//   DIR/mav0/state_groundtruth_estimate0/data.csv, sensor.yaml   (200 Hz, with biases)
+//   DIR/mav0/truth/depth/<ns>.bin                 (--truth; format in truth.hpp)
+//   DIR/mav0/truth/dynamic/<ns>.png               (--truth with `dynamic`: 255 = moving body)
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "gvio/core/calibration.hpp"
+#include "gvio/sim/degradations.hpp"
+#include "gvio/sim/trajectory.hpp"
+#include "gvio/sim/world.hpp"
+
+namespace gvio::sim {
+
+struct SimOptions {
+  std::string out_dir;
+  uint64_t seed = 1;
+  double duration_s = 30.0;
+  SceneKind scene = SceneKind::kRoom;
+  MotionPreset motion = MotionPreset::kMedium;
+  std::string trajectory_file;  // TUM or EuRoC GT CSV: render along it instead
+  std::string imu_from;         // dataset folder (or its mav0): copy its real IMU instead
+  std::vector<Degradation> degradations;
+  bool noise_free = false;
+  bool truth = false;
+  double standstill_s = 2.0;
+  int threads = 2;
+  int supersample = 2;
+  double texel_m = 0.01;
+  TimeNs start_ns = 1403715273262142976LL;  // EuRoC V1_01's first stamp
+  double camera_rate_hz = 20.0;
+  double imu_rate_hz = 200.0;
+  int png_compression = 1;
+};
+
+struct SimSummary {
+  int frames = 0;
+  size_t imu_samples = 0;
+  double setup_seconds = 0.0;   // trajectory, world, textures, ray tables
+  double render_seconds = 0.0;  // rendering + writing all images
+  std::string world;
+  TrajectoryStats motion;
+};
+
+// Throws std::runtime_error (naming the file) on unreadable input or unwritable output. The
+// CSV indexes are written last, so an interrupted run does not look like a whole dataset.
+SimSummary simulate(const SimOptions& options);
+
+}  // namespace gvio::sim
