@@ -31,7 +31,13 @@ DensePrior marginalizeDense(const Eigen::MatrixXd& H, const Eigen::VectorXd& b, 
     Hs -= HbmHinv * Hbm.transpose();
     bs -= HbmHinv * b.head(m);
   }
-  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(0.5 * (Hs + Hs.transpose()));
+  // Jacobi scaling before the eigen decomposition: the blocks mix units (rad, m, m/s, bias)
+  // and information spans ~1e10, so a relative threshold on the raw eigenvalues would drop
+  // well-determined directions of weakly weighted variables.
+  Eigen::VectorXd d(k);
+  for (int i = 0; i < k; ++i) d[i] = Hs(i, i) > 0.0 ? 1.0 / std::sqrt(Hs(i, i)) : 1.0;
+  const Eigen::MatrixXd Hn = d.asDiagonal() * (0.5 * (Hs + Hs.transpose())) * d.asDiagonal();
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(Hn);
   const Eigen::VectorXd& s = es.eigenvalues();
   const double smax = std::max(s.maxCoeff(), 0.0);
   const double tol = std::max(smax * rel_threshold, 1e-300);
@@ -41,11 +47,13 @@ DensePrior marginalizeDense(const Eigen::MatrixXd& H, const Eigen::VectorXd& b, 
   out.rank = static_cast<int>(keep.size());
   out.J.resize(out.rank, k);
   out.r.resize(out.rank);
+  // Hs = D^-1 U S U^T D^-1  =>  J = S^1/2 U^T D^-1,  r = S^-1/2 U^T D b*.
+  const Eigen::VectorXd bn = d.asDiagonal() * bs;
   for (int j = 0; j < out.rank; ++j) {
     const double lam = s[keep[j]];
     const Eigen::VectorXd u = es.eigenvectors().col(keep[j]);
-    out.J.row(j) = std::sqrt(lam) * u.transpose();
-    out.r[j] = u.dot(bs) / std::sqrt(lam);
+    out.J.row(j) = std::sqrt(lam) * u.cwiseQuotient(d).transpose();
+    out.r[j] = u.dot(bn) / std::sqrt(lam);
   }
   if (out.rank > 0) {
     out.min_eigen = s[keep.front()];

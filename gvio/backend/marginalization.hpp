@@ -21,8 +21,9 @@ struct DensePrior {
 // Symmetric pseudo-inverse, eigenvalues below rel_threshold * max dropped.
 Eigen::MatrixXd pseudoInverseSym(const Eigen::MatrixXd& A, double rel_threshold);
 
-// Eliminates the first m dimensions of (H, b). Eigen directions of H* below
-// rel_threshold * max eigenvalue are dropped (they carry no information).
+// Eliminates the first m dimensions of (H, b). H* is Jacobi-scaled (unit diagonal) and its
+// eigen directions below rel_threshold * max eigenvalue are dropped (no information);
+// condition/min/max_eigen refer to the scaled matrix.
 DensePrior marginalizeDense(const Eigen::MatrixXd& H, const Eigen::VectorXd& b, int m,
                             double rel_threshold);
 

@@ -1,0 +1,76 @@
+#include "gvio/backend/backend_config.hpp"
+
+namespace gvio {
+
+void bindBackendConfig(ConfigSchema& s, BackendConfig* c) {
+  const std::string p = "backend.";
+  s.add(p + "window.num_recent", &c->num_recent, "most recent frames kept in the window");
+  s.add(p + "window.max_keyframes", &c->max_keyframes,
+        "keyframes kept besides the recent frames (>= 2); the oldest is marginalized");
+  s.add(p + "keyframe.min_parallax_px", &c->kf_min_parallax_px,
+        "rotation-compensated mean parallax to the last keyframe that makes a keyframe");
+  s.add(p + "keyframe.min_tracked_ratio", &c->kf_min_tracked_ratio,
+        "keyframe when fewer than this fraction of the last keyframe's features are tracked");
+  s.add(p + "keyframe.min_tracked_landmarks", &c->kf_min_tracked_landmarks,
+        "keyframe when fewer landmarks than this are observed");
+  s.add(p + "keyframe.max_interval_s", &c->kf_max_interval_s,
+        "keyframe at least this often (s)");
+  s.add(p + "landmark.min_depth", &c->lm_min_depth, "nearest triangulated depth accepted (m)");
+  s.add(p + "landmark.max_depth", &c->lm_max_depth, "farthest triangulated depth accepted (m)");
+  s.add(p + "landmark.max_stereo_error_px", &c->lm_max_stereo_error_px,
+        "largest right-image reprojection error of a new stereo triangulation (px)");
+  s.add(p + "landmark.max_new_per_keyframe", &c->lm_max_new_per_keyframe,
+        "most landmarks created in one keyframe");
+  s.add(p + "loss.cauchy_scale", &c->cauchy_scale,
+        "Cauchy loss scale on the whitened reprojection residual (sigmas)");
+  s.add(p + "outlier.chi2", &c->outlier_chi2,
+        "chi-square threshold (2 dof) on the whitened residual; 5.991 = 95%");
+  s.add(p + "solver.max_iterations", &c->max_iterations, "Levenberg-Marquardt iterations");
+  s.add(p + "solver.max_time_s", &c->max_solver_time_s, "wall time limit of one solve (s)");
+  s.addChoice(p + "solver.linear_solver", &c->linear_solver, {"dense_schur", "sparse_schur"},
+              "Schur-complement linear solver (landmarks eliminated first)");
+  s.add(p + "solver.num_threads", &c->num_threads, "Ceres threads");
+  s.add(p + "imu.gravity", &c->gravity, "gravity magnitude (m/s^2), along -z of the world");
+  s.add(p + "imu.noise_scale", &c->imu_noise_scale,
+        "multiplies the calibration's IMU noise densities and random walks");
+  s.add(p + "imu.reintegrate_bg_threshold", &c->reintegrate_bg_threshold,
+        "re-integrate a preintegration when the gyro bias moved more than this (rad/s)");
+  s.add(p + "imu.reintegrate_ba_threshold", &c->reintegrate_ba_threshold,
+        "re-integrate when the accel bias moved more than this (m/s^2)");
+  s.add(p + "imu.max_gap_s", &c->max_imu_gap_s,
+        "largest gap between the last IMU sample and a frame that is bridged (s)");
+  s.add(p + "init.standstill_window_s", &c->init_standstill_window_s,
+        "IMU history tested for standstill (s)");
+  s.add(p + "init.standstill_max_gyro_std", &c->init_standstill_max_gyro_std,
+        "standstill when every gyro axis' std is below this (rad/s)");
+  s.add(p + "init.standstill_max_accel_std", &c->init_standstill_max_accel_std,
+        "standstill when every accel axis' std is below this (m/s^2)");
+  s.add(p + "init.moving_frames", &c->init_moving_frames,
+        "frames used by the visual-inertial alignment of a moving start");
+  s.add(p + "init.min_motion_px", &c->init_min_motion_px,
+        "mean feature motion over the init frames separating a static from a moving start (px)");
+  s.add(p + "init.min_features", &c->init_min_features,
+        "stereo features a frame needs to take part in initialization");
+  s.add(p + "init.prior_sigma_rp", &c->init_prior_sigma_rp, "prior sigma of roll/pitch (rad)");
+  s.add(p + "init.prior_sigma_yaw", &c->init_prior_sigma_yaw, "prior sigma of yaw (rad)");
+  s.add(p + "init.prior_sigma_p", &c->init_prior_sigma_p, "prior sigma of position (m)");
+  s.add(p + "init.prior_sigma_v", &c->init_prior_sigma_v, "prior sigma of velocity (m/s)");
+  s.add(p + "init.prior_sigma_bg", &c->init_prior_sigma_bg, "prior sigma of gyro bias (rad/s)");
+  s.add(p + "init.prior_sigma_ba", &c->init_prior_sigma_ba,
+        "prior sigma of accel bias (m/s^2)");
+  s.add(p + "health.max_velocity", &c->max_velocity, "diverged above this speed (m/s)");
+  s.add(p + "health.max_bias_g", &c->max_bias_g, "diverged above this gyro bias (rad/s)");
+  s.add(p + "health.max_bias_a", &c->max_bias_a, "diverged above this accel bias (m/s^2)");
+  s.add(p + "health.lost_min_landmarks", &c->lost_min_landmarks,
+        "a frame observing fewer landmarks than this counts towards 'lost'");
+  s.add(p + "health.lost_frames", &c->lost_frames,
+        "consecutive such frames before status() reports lost");
+  s.add(p + "marginalization.eigen_threshold", &c->marg_eigen_threshold,
+        "relative eigenvalue (Jacobi-scaled prior Hessian) below which a direction is dropped");
+  s.add(p + "marginalization.fej", &c->marg_fej,
+        "linearize prior blocks at their first estimate (FEJ) in later marginalizations");
+  s.add(p + "debug.check_marginalization", &c->debug_check_marginalization,
+        "re-solve around each marginalization and record the state shift (tests only)");
+}
+
+}  // namespace gvio

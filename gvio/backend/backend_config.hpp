@@ -1,0 +1,68 @@
+#pragma once
+// BackendConfig: every parameter of the sliding-window estimator, bound under "backend.".
+#include <string>
+
+#include "gvio/core/config.hpp"
+
+namespace gvio {
+
+struct BackendConfig {
+  // Window (paper: 6 recent frames + up to 19 keyframes).
+  int num_recent = 6;
+  int max_keyframes = 19;
+  // Keyframe policy, evaluated on arrival against the last keyframe.
+  double kf_min_parallax_px = 12.0;
+  double kf_min_tracked_ratio = 0.6;
+  int kf_min_tracked_landmarks = 30;
+  double kf_max_interval_s = 1.0;
+  // Landmarks (stereo triangulation in the host keyframe).
+  double lm_min_depth = 0.2;
+  double lm_max_depth = 40.0;
+  double lm_max_stereo_error_px = 3.0;
+  int lm_max_new_per_keyframe = 150;
+  // Robust loss and outliers.
+  double cauchy_scale = 1.0;           // in whitened units (sigmas)
+  double outlier_chi2 = 5.991;         // 2 dof, 95%
+  // Solver.
+  int max_iterations = 8;
+  double max_solver_time_s = 0.05;
+  std::string linear_solver = "dense_schur";
+  int num_threads = 1;
+  // IMU.
+  double gravity = 9.81;
+  double imu_noise_scale = 1.0;        // multiplies the calibration's noise densities
+  double reintegrate_bg_threshold = 2e-3;  // rad/s
+  double reintegrate_ba_threshold = 5e-2;  // m/s^2
+  double max_imu_gap_s = 0.02;
+  // Initializer.
+  double init_standstill_window_s = 0.5;
+  double init_standstill_max_gyro_std = 0.01;   // rad/s
+  double init_standstill_max_accel_std = 0.1;  // m/s^2
+  int init_moving_frames = 10;
+  double init_min_motion_px = 2.0;  // below: image static (standstill), above: moving start
+  int init_min_features = 20;
+  double init_prior_sigma_rp = 0.02;   // rad, roll/pitch of the first state
+  double init_prior_sigma_yaw = 1e-3;  // rad (gauge)
+  double init_prior_sigma_p = 1e-3;    // m (gauge)
+  double init_prior_sigma_v = 0.1;     // m/s
+  double init_prior_sigma_bg = 1e-2;   // rad/s (EuRoC-like biases: ~1e-2)
+  double init_prior_sigma_ba = 0.2;    // m/s^2
+  // Health checks (status()).
+  double max_velocity = 30.0;
+  double max_bias_g = 0.5;
+  double max_bias_a = 3.0;
+  int lost_min_landmarks = 6;
+  int lost_frames = 5;
+  // Marginalization prior: eigenvalues below this fraction of the largest are dropped.
+  double marg_eigen_threshold = 1e-12;
+  // First-estimate Jacobians: a block already in the prior is linearized at its first
+  // estimate in later marginalizations (consistency); false relinearizes at the current one.
+  bool marg_fej = true;
+  // Test diagnostic: converge, marginalize, re-solve and record how far the states moved
+  // (BackendStats::marg_max_shift; ~0 for a correct prior). Triples the solve cost.
+  bool debug_check_marginalization = false;
+};
+
+void bindBackendConfig(ConfigSchema& schema, BackendConfig* cfg);
+
+}  // namespace gvio

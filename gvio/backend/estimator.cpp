@@ -1,0 +1,568 @@
+#include "gvio/backend/estimator.hpp"
+
+#include <ceres/ceres.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "gvio/backend/estimator_internal.hpp"
+#include "gvio/backend/initializer.hpp"
+#include "gvio/backend/manifold.hpp"
+
+namespace gvio {
+
+const char* toString(EstimatorStatus s) {
+  switch (s) {
+    case EstimatorStatus::kUninitialized: return "uninitialized";
+    case EstimatorStatus::kTracking: return "tracking";
+    case EstimatorStatus::kLost: return "lost";
+    case EstimatorStatus::kDiverged: return "diverged";
+  }
+  return "?";
+}
+
+ceres::CostFunction* Estimator::Prior::makeCost() const {
+  std::vector<int> sizes;
+  for (const auto& b : blocks) sizes.push_back(b.size());
+  return new LinearPriorFactor(sizes, x_bar, r, J);
+}
+
+std::vector<double*> Estimator::Prior::params() const {
+  std::vector<double*> p;
+  for (const auto& b : blocks) p.push_back(b.ptr());
+  return p;
+}
+
+Estimator::Estimator(const RigCalibration& rig, const BackendConfig& cfg)
+    : rig_(rig), imu_calib_(rig.imu), cfg_(cfg), g_w_(0.0, 0.0, -cfg.gravity) {
+  if (!rig_.stereo.valid()) throw std::invalid_argument("Estimator: stereo calibration missing");
+  if (cfg_.max_keyframes < 2 || cfg_.num_recent < 1)
+    throw std::invalid_argument("Estimator: backend.window.max_keyframes must be >= 2 and "
+                                "backend.window.num_recent >= 1");
+  imu_calib_.gyro_noise_density *= cfg_.imu_noise_scale;
+  imu_calib_.accel_noise_density *= cfg_.imu_noise_scale;
+  imu_calib_.gyro_random_walk *= cfg_.imu_noise_scale;
+  imu_calib_.accel_random_walk *= cfg_.imu_noise_scale;
+  pose_manifold_ = std::make_unique<PoseManifold>();
+  loss_ = std::make_unique<ceres::CauchyLoss>(cfg_.cauchy_scale);
+}
+
+Estimator::~Estimator() = default;
+
+void Estimator::reset() {
+  imu_.clear();
+  init_frames_.clear();
+  given_init_.reset();
+  initialized_ = false;
+  status_ = EstimatorStatus::kUninitialized;
+  lost_count_ = 0;
+  first_data_t_ = -1;
+  landmarks_.clear();
+  window_.clear();
+  prior_.reset();
+  const long frames = stats_.frames;
+  stats_ = BackendStats{};
+  stats_.frames = frames;
+}
+
+void Estimator::initializeWith(const State& s) { given_init_ = s; }
+
+void Estimator::addImu(const ImuSample& s) {
+  if (!s.gyro.allFinite() || !s.accel.allFinite()) return;  // unsafe to integrate: skip
+  if (!imu_.empty() && s.t <= imu_.back().t) return;          // non-monotonic: skip
+  if (first_data_t_ < 0) first_data_t_ = s.t;
+  imu_.push_back(s);
+}
+
+std::shared_ptr<ImuPreintegrator> Estimator::preintegrate(TimeNs t0, TimeNs t1, const Vec3& bg,
+                                                          const Vec3& ba) const {
+  std::vector<ImuSample> samples;
+  if (!imu_.empty() && imu_.back().t < t1 && nsToSec(t1 - imu_.back().t) <= cfg_.max_imu_gap_s) {
+    // The frame is slightly newer than the last sample: hold the last sample.
+    std::vector<ImuSample> buf(imu_.begin(), imu_.end());
+    ImuSample hold = buf.back();
+    hold.t = t1;
+    buf.push_back(hold);
+    samples = imuSamplesBetween(buf, t0, t1);
+  } else {
+    samples = imuSamplesBetween(imu_, t0, t1);
+  }
+  if (samples.size() < 2) return nullptr;
+  auto p = std::make_shared<ImuPreintegrator>(imu_calib_, bg, ba);
+  for (const auto& s : samples) p->add(s);
+  return p;
+}
+
+State Estimator::toState(const FrameState& f) const {
+  State s;
+  s.t = f.t;
+  s.T_w_b = poseFromParams(f.pose.data());
+  s.v_w = Vec3(f.sb[0], f.sb[1], f.sb[2]);
+  s.b_g = Vec3(f.sb[3], f.sb[4], f.sb[5]);
+  s.b_a = Vec3(f.sb[6], f.sb[7], f.sb[8]);
+  s.valid = initialized_ && status_ != EstimatorStatus::kDiverged;
+  return s;
+}
+
+std::vector<State> Estimator::windowStates() const {
+  std::vector<State> out;
+  for (const auto& f : window_) out.push_back(toState(*f));
+  return out;
+}
+
+State Estimator::latestState() const {
+  if (window_.empty()) return State{};
+  return toState(*window_.back());
+}
+
+State Estimator::addFrame(const FrameObservations& obs) {
+  ++stats_.frames;
+  if (first_data_t_ < 0) first_data_t_ = obs.t;
+  State invalid;
+  invalid.t = obs.t;
+  if (!window_.empty() && obs.t <= window_.back()->t) return invalid;  // non-monotonic
+  if (!initialized_) {
+    if (given_init_) {
+      State s = *given_init_;
+      s.t = obs.t;
+      given_init_.reset();
+      stats_.init_method = "given";
+      startWindow(obs, s);
+    } else if (!tryInitialize(obs)) {
+      pruneImu();
+      return invalid;
+    }
+    stats_.init_time = obs.t;
+    stats_.init_data_s = nsToSec(obs.t - first_data_t_);
+    updateStats();
+    pruneImu();
+    return latestState();
+  }
+  if (status_ == EstimatorStatus::kDiverged) return invalid;
+
+  const FrameState& last = *window_.back();
+  const Vec3 bg(last.sb[3], last.sb[4], last.sb[5]);
+  const Vec3 ba(last.sb[6], last.sb[7], last.sb[8]);
+  auto preint = preintegrate(last.t, obs.t, bg, ba);
+  if (!preint) return invalid;  // IMU does not cover the interval: skip the frame
+
+  // IMU prediction (Forster eq. 33).
+  auto f = std::make_unique<FrameState>();
+  f->t = obs.t;
+  f->frame_index = obs.frame_index;
+  f->imu_from_prev = preint;
+  const SE3 T_i = poseFromParams(last.pose.data());
+  const Mat3 R_i = T_i.rotation();
+  const Vec3 v_i(last.sb[0], last.sb[1], last.sb[2]);
+  const double dt = preint->dt();
+  const SE3 T_j(Mat3(R_i * preint->dR()),
+                T_i.translation() + v_i * dt + 0.5 * g_w_ * dt * dt + R_i * preint->dp());
+  poseToParams(T_j, f->pose.data());
+  const Vec3 v_j = v_i + g_w_ * dt + R_i * preint->dv();
+  for (int i = 0; i < 3; ++i) f->sb[i] = v_j[i];
+  for (int i = 3; i < 9; ++i) f->sb[i] = last.sb[i];
+  addObservations(f.get(), obs);
+  window_.push_back(std::move(f));
+  FrameState* cur = window_.back().get();
+  cur->keyframe = isKeyframe(*cur);
+  if (cur->keyframe) createLandmarks(cur);
+
+  solve();
+  rejectOutliers();
+  reintegrateIfNeeded();
+  updateStatus(*cur);
+  const State out = toState(*cur);
+  if (cfg_.debug_check_marginalization) {
+    checkMarginalization();
+  } else {
+    maintainWindow();
+  }
+  updateStats();
+  pruneImu();
+  return out;
+}
+
+void Estimator::addObservations(FrameState* f, const FrameObservations& obs) {
+  for (const auto& o : obs.features) {
+    if (o.id < 0 || !o.uv_left.allFinite() || !o.cov_left.allFinite()) continue;
+    FeatureObservation c = o;
+    if (c.has_right && (!c.uv_right.allFinite() || !c.cov_right.allFinite())) c.has_right = false;
+    f->obs[o.id] = c;
+  }
+}
+
+void Estimator::startWindow(const FrameObservations& obs, const State& s) {
+  auto f = std::make_unique<FrameState>();
+  f->t = obs.t;
+  f->frame_index = obs.frame_index;
+  f->keyframe = true;
+  poseToParams(s.T_w_b, f->pose.data());
+  for (int i = 0; i < 3; ++i) {
+    f->sb[i] = s.v_w[i];
+    f->sb[3 + i] = s.b_g[i];
+    f->sb[6 + i] = s.b_a[i];
+  }
+  addObservations(f.get(), obs);
+  window_.push_back(std::move(f));
+  FrameState* cur = window_.back().get();
+  createLandmarks(cur);
+
+  // Initial prior: gauge (position, yaw) and the initializer's uncertainty (roll/pitch,
+  // velocity, biases). Rotation sigmas are about world axes; the tangent is the body frame,
+  // so the rotation rows are diag(1/sigma) R_w_b (dtheta_w = R dphi_b).
+  prior_ = std::make_unique<Prior>();
+  prior_->blocks = {{cur, true}, {cur, false}};
+  prior_->x_bar = {std::vector<double>(cur->pose.begin(), cur->pose.end()),
+                   std::vector<double>(cur->sb.begin(), cur->sb.end())};
+  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(15, 15);
+  J.block<3, 3>(0, 0) = Mat3::Identity() / cfg_.init_prior_sigma_p;
+  const Vec3 inv_rot(1.0 / cfg_.init_prior_sigma_rp, 1.0 / cfg_.init_prior_sigma_rp,
+                     1.0 / cfg_.init_prior_sigma_yaw);
+  J.block<3, 3>(3, 3) = inv_rot.asDiagonal() * s.T_w_b.rotation();
+  J.block<3, 3>(6, 6) = Mat3::Identity() / cfg_.init_prior_sigma_v;
+  J.block<3, 3>(9, 9) = Mat3::Identity() / cfg_.init_prior_sigma_bg;
+  J.block<3, 3>(12, 12) = Mat3::Identity() / cfg_.init_prior_sigma_ba;
+  prior_->J = J;
+  prior_->r = Eigen::VectorXd::Zero(15);
+  cur->has_fej_pose = cur->has_fej_sb = true;
+  cur->fej_pose = cur->pose;
+  cur->fej_sb = cur->sb;
+  stats_.prior_dim = 15;
+  initialized_ = true;
+  status_ = EstimatorStatus::kTracking;
+  init_frames_.clear();
+}
+
+namespace {
+
+// Mean left-image displacement of the features two frames share (0 when none).
+double imageMotionPx(const FrameObservations& a, const FrameObservations& b) {
+  std::unordered_map<int64_t, Vec2> uv0;
+  for (const auto& o : a.features) uv0[o.id] = o.uv_left;
+  double sum = 0.0;
+  int n = 0;
+  for (const auto& o : b.features) {
+    auto it = uv0.find(o.id);
+    if (it == uv0.end()) continue;
+    sum += (o.uv_left - it->second).norm();
+    ++n;
+  }
+  return n == 0 ? 0.0 : sum / n;
+}
+
+}  // namespace
+
+bool Estimator::tryInitialize(const FrameObservations& obs) {
+  init_frames_.push_back(obs);
+  while (static_cast<int>(init_frames_.size()) > std::max(2, cfg_.init_moving_frames))
+    init_frames_.pop_front();
+  // Standstill: IMU quiet over the window and (when available) no image motion.
+  const TimeNs t_begin = obs.t - secToNs(cfg_.init_standstill_window_s);
+  if (!imu_.empty() && imu_.front().t <= t_begin) {
+    std::vector<ImuSample> win;
+    for (const auto& s : imu_)
+      if (s.t >= t_begin && s.t <= obs.t) win.push_back(s);
+    const StandstillResult st = detectStandstill(win, cfg_.init_standstill_max_gyro_std,
+                                                 cfg_.init_standstill_max_accel_std);
+    const bool still_image =
+        imageMotionPx(init_frames_.front(), obs) < cfg_.init_min_motion_px;
+    if (st.ok && still_image) {
+      State s;
+      s.t = obs.t;
+      s.T_w_b = SE3(st.R_w_b, Vec3::Zero());
+      s.b_g = st.mean_gyro;
+      stats_.init_method = "standstill";
+      startWindow(obs, s);
+      return true;
+    }
+  }
+  // Moving start: visual-inertial alignment over the buffered frames. Without image motion
+  // it is degenerate: wait for the standstill test instead.
+  if (static_cast<int>(init_frames_.size()) < cfg_.init_moving_frames) return false;
+  if (imageMotionPx(init_frames_.front(), obs) < cfg_.init_min_motion_px) return false;
+  std::vector<FrameObservations> frames(init_frames_.begin(), init_frames_.end());
+  std::vector<SE3> T_b0_bk;
+  if (!estimateStereoPoses(rig_.stereo, frames, cfg_.init_min_features,
+                           cfg_.lm_max_stereo_error_px, &T_b0_bk))
+    return false;
+  std::vector<ImuPreintegrator> preints;
+  for (size_t k = 1; k < frames.size(); ++k) {
+    auto p = preintegrate(frames[k - 1].t, frames[k].t, Vec3::Zero(), Vec3::Zero());
+    if (!p) return false;
+    preints.push_back(*p);
+  }
+  const Vec3 bg = solveGyroBias(T_b0_bk, &preints);
+  const AlignmentResult al = alignVisualInertial(T_b0_bk, preints, cfg_.gravity);
+  if (!al.ok || bg.norm() > cfg_.max_bias_g) return false;
+  const Mat3 R_w_b0 = gravityAlignedRotation(-al.g_b0);
+  State s;
+  s.t = obs.t;
+  s.T_w_b = SE3(Mat3(R_w_b0 * T_b0_bk.back().rotation()), R_w_b0 * T_b0_bk.back().translation());
+  s.v_w = R_w_b0 * al.v_b0.back();
+  s.b_g = bg;
+  stats_.init_method = "moving";
+  startWindow(obs, s);
+  return true;
+}
+
+bool Estimator::isKeyframe(const FrameState& f) const {
+  const FrameState* kf = nullptr;
+  for (auto it = window_.rbegin(); it != window_.rend(); ++it)
+    if ((*it)->keyframe && it->get() != &f) {
+      kf = it->get();
+      break;
+    }
+  if (!kf) return true;
+  if (nsToSec(f.t - kf->t) > cfg_.kf_max_interval_s) return true;
+  // Rotation-compensated parallax: rotate the keyframe's bearing into the current camera.
+  const SE3& T_b_c0 = rig_.stereo.T_b_c(0);
+  const Mat3 R_c_ckf = (poseFromParams(f.pose.data()) * T_b_c0).rotation().transpose() *
+                       (poseFromParams(kf->pose.data()) * T_b_c0).rotation();
+  const CameraModel& cam = rig_.stereo.camera(0);
+  double parallax = 0.0;
+  int tracked = 0, parallax_n = 0, landmarks_seen = 0;
+  for (const auto& [id, o] : f.obs) {
+    auto lm = landmarks_.find(id);
+    if (lm != landmarks_.end() && lm->second.host->t < f.t) ++landmarks_seen;
+    auto it = kf->obs.find(id);
+    if (it == kf->obs.end()) continue;
+    ++tracked;
+    Vec3 b;
+    Vec2 uv;
+    if (cam.unproject(it->second.uv_left, &b) && cam.project(R_c_ckf * b, &uv)) {
+      parallax += (uv - o.uv_left).norm();
+      ++parallax_n;
+    }
+  }
+  if (landmarks_seen < cfg_.kf_min_tracked_landmarks) return true;
+  if (!kf->obs.empty() && tracked < cfg_.kf_min_tracked_ratio * kf->obs.size()) return true;
+  return parallax_n > 0 && parallax / parallax_n > cfg_.kf_min_parallax_px;
+}
+
+void Estimator::createLandmarks(FrameState* f) {
+  int created = 0;
+  for (const auto& [id, o] : f->obs) {
+    if (created >= cfg_.lm_max_new_per_keyframe) break;
+    if (!o.has_right || landmarks_.count(id)) continue;
+    Landmark lm;
+    double depth = 0.0;
+    if (!triangulateStereo(rig_.stereo, o, &lm.bearing, &depth, cfg_.lm_max_stereo_error_px))
+      continue;
+    if (depth < cfg_.lm_min_depth || depth > cfg_.lm_max_depth) continue;
+    lm.id = id;
+    lm.host = f;
+    lm.inv_depth = 1.0 / depth;
+    landmarks_[id] = lm;
+    ++created;
+  }
+}
+
+std::vector<VisualTerm> Estimator::visualTerms(const Landmark& lm) const {
+  std::vector<VisualTerm> out;
+  auto h = lm.host->obs.find(lm.id);
+  if (h != lm.host->obs.end() && h->second.has_right)
+    out.push_back({lm.host, 1, true, &h->second});
+  for (const auto& f : window_) {
+    if (f->t <= lm.host->t) continue;
+    auto it = f->obs.find(lm.id);
+    if (it == f->obs.end()) continue;
+    out.push_back({f.get(), 0, false, &it->second});
+    if (it->second.has_right) out.push_back({f.get(), 1, false, &it->second});
+  }
+  return out;
+}
+
+ceres::CostFunction* Estimator::makeVisualCost(const Landmark& lm, const VisualTerm& v) const {
+  const auto& st = rig_.stereo;
+  if (v.host_right)
+    return new StereoReprojectionFactor(&st.camera(1), st.T_c1_c0(), lm.bearing,
+                                        v.obs->uv_right, v.obs->cov_right);
+  return new ReprojectionFactor(&st.camera(v.cam), st.T_b_c(0), st.T_b_c(v.cam), lm.bearing,
+                                v.cam == 0 ? v.obs->uv_left : v.obs->uv_right,
+                                v.cam == 0 ? v.obs->cov_left : v.obs->cov_right);
+}
+
+std::vector<double*> Estimator::visualParams(Landmark& lm, const VisualTerm& v) const {
+  if (v.host_right) return {&lm.inv_depth};
+  return {lm.host->pose.data(), v.target->pose.data(), &lm.inv_depth};
+}
+
+void Estimator::buildProblem(ceres::Problem* problem, bool with_loss) {
+  for (auto& f : window_) {
+    problem->AddParameterBlock(f->pose.data(), kPoseSize, pose_manifold_.get());
+    problem->AddParameterBlock(f->sb.data(), kSpeedBiasSize);
+  }
+  if (prior_) problem->AddResidualBlock(prior_->makeCost(), nullptr, prior_->params());
+  for (size_t k = 1; k < window_.size(); ++k) {
+    FrameState* a = window_[k - 1].get();
+    FrameState* b = window_[k].get();
+    problem->AddResidualBlock(new ImuFactor(b->imu_from_prev, g_w_), nullptr, a->pose.data(),
+                              a->sb.data(), b->pose.data(), b->sb.data());
+    problem->AddResidualBlock(new BiasRandomWalkFactor(imu_calib_.gyro_random_walk,
+                                                       imu_calib_.accel_random_walk,
+                                                       b->imu_from_prev->dt()),
+                              nullptr, a->sb.data(), b->sb.data());
+  }
+  for (auto& [id, lm] : landmarks_) {
+    for (const auto& v : visualTerms(lm))
+      problem->AddResidualBlock(makeVisualCost(lm, v), with_loss ? loss_.get() : nullptr,
+                                visualParams(lm, v));
+  }
+}
+
+void Estimator::solve() {
+  ScopedTimer timer(&timers_, "optimization");
+  ceres::Problem::Options po;
+  po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  ceres::Problem problem(po);
+  buildProblem(&problem, true);
+  auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
+  for (auto& [id, lm] : landmarks_)
+    if (problem.HasParameterBlock(&lm.inv_depth)) ordering->AddElementToGroup(&lm.inv_depth, 0);
+  for (auto& f : window_) {
+    ordering->AddElementToGroup(f->pose.data(), 1);
+    ordering->AddElementToGroup(f->sb.data(), 1);
+  }
+  ceres::Solver::Options opts;
+  opts.minimizer_type = ceres::TRUST_REGION;
+  opts.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
+  opts.linear_solver_type =
+      cfg_.linear_solver == "sparse_schur" ? ceres::SPARSE_SCHUR : ceres::DENSE_SCHUR;
+  opts.linear_solver_ordering = ordering;
+  opts.max_num_iterations = cfg_.max_iterations;
+  opts.max_solver_time_in_seconds = cfg_.max_solver_time_s;
+  opts.num_threads = cfg_.num_threads;
+  opts.logging_type = ceres::SILENT;
+  if (tight_solve_) {
+    opts.function_tolerance = 1e-14;
+    opts.gradient_tolerance = 1e-16;
+    opts.parameter_tolerance = 1e-14;
+  }
+  ceres::Solver::Summary summary;
+  ceres::Solve(opts, &problem, &summary);
+  timers_.add("landmark_elimination", summary.linear_solver_time_in_seconds * 1e3);
+  stats_.last_iterations = static_cast<int>(summary.iterations.size());
+  stats_.last_final_cost = summary.final_cost;
+}
+
+void Estimator::reintegrateIfNeeded() {
+  for (size_t k = 1; k < window_.size(); ++k) {
+    const FrameState& a = *window_[k - 1];
+    auto& p = window_[k]->imu_from_prev;
+    const Vec3 bg(a.sb[3], a.sb[4], a.sb[5]);
+    const Vec3 ba(a.sb[6], a.sb[7], a.sb[8]);
+    if ((bg - p->biasG()).norm() > cfg_.reintegrate_bg_threshold ||
+        (ba - p->biasA()).norm() > cfg_.reintegrate_ba_threshold) {
+      auto q = std::make_shared<ImuPreintegrator>(*p);
+      q->reintegrate(bg, ba);
+      p = q;
+      ++stats_.reintegrations;
+    }
+  }
+}
+
+void Estimator::maintainWindow() {
+  const size_t n = window_.size();
+  const size_t recent = static_cast<size_t>(cfg_.num_recent);
+  if (n > recent) {
+    const size_t idx = n - recent - 1;
+    if (!window_[idx]->keyframe && idx > 0) dropFrame(idx);
+  }
+  int old_keyframes = 0;
+  const size_t n2 = window_.size();
+  for (size_t k = 0; k + recent < n2; ++k) old_keyframes += window_[k]->keyframe ? 1 : 0;
+  if (old_keyframes > cfg_.max_keyframes) marginalizeOldest();
+}
+
+void Estimator::dropFrame(size_t index) {
+  FrameState* f = window_[index].get();
+  FrameState* next = window_[index + 1].get();
+  // Concatenate the two IMU intervals (re-integrated at the first one's bias).
+  auto merged = std::make_shared<ImuPreintegrator>(*f->imu_from_prev);
+  merged->append(*next->imu_from_prev);
+  next->imu_from_prev = merged;
+  for (auto it = landmarks_.begin(); it != landmarks_.end();) {
+    if (it->second.host == f) {
+      it = landmarks_.erase(it);
+      ++stats_.landmarks_dropped;
+    } else {
+      ++it;
+    }
+  }
+  window_.erase(window_.begin() + static_cast<long>(index));
+  ++stats_.frames_dropped;
+}
+
+// Diagnostic: at a converged optimum, marginalization must not move the remaining states
+// (the prior's gradient replaces exactly the removed factors' gradient). Re-solves before and
+// after; records the largest pose shift in stats_.marg_max_shift.
+void Estimator::checkMarginalization() {
+  const int iters = cfg_.max_iterations;
+  const double time = cfg_.max_solver_time_s;
+  cfg_.max_iterations = 50;
+  cfg_.max_solver_time_s = 10.0;
+  tight_solve_ = true;
+  solve();
+  std::unordered_map<const FrameState*, std::array<double, 7>> before;
+  for (const auto& w : window_) before[w.get()] = w->pose;
+  const long marg_before = stats_.marginalizations;
+  maintainWindow();
+  if (stats_.marginalizations > marg_before) {
+    solve();
+    for (const auto& w : window_)
+      stats_.marg_max_shift = std::max(
+          stats_.marg_max_shift, poseMinus(w->pose.data(), before.at(w.get()).data()).norm());
+  }
+  cfg_.max_iterations = iters;
+  cfg_.max_solver_time_s = time;
+  tight_solve_ = false;
+}
+
+void Estimator::updateStatus(const FrameState& latest) {
+  bool finite = true;
+  for (const auto& f : window_) {
+    for (double v : f->pose) finite = finite && std::isfinite(v);
+    for (double v : f->sb) finite = finite && std::isfinite(v);
+  }
+  const Eigen::Map<const Vec9> sb(latest.sb.data());
+  if (!finite || sb.head<3>().norm() > cfg_.max_velocity ||
+      sb.segment<3>(3).norm() > cfg_.max_bias_g || sb.tail<3>().norm() > cfg_.max_bias_a) {
+    status_ = EstimatorStatus::kDiverged;
+    return;
+  }
+  int seen = 0;
+  for (const auto& [id, o] : latest.obs) {
+    auto it = landmarks_.find(id);
+    if (it != landmarks_.end()) ++seen;
+  }
+  lost_count_ = seen < cfg_.lost_min_landmarks ? lost_count_ + 1 : 0;
+  status_ = lost_count_ >= cfg_.lost_frames ? EstimatorStatus::kLost : EstimatorStatus::kTracking;
+}
+
+void Estimator::updateStats() {
+  stats_.num_states = static_cast<int>(window_.size());
+  stats_.num_keyframes = 0;
+  for (const auto& f : window_) stats_.num_keyframes += f->keyframe ? 1 : 0;
+  stats_.num_landmarks = static_cast<int>(landmarks_.size());
+  stats_.num_imu_factors = window_.empty() ? 0 : static_cast<int>(window_.size()) - 1;
+  int vis = 0;
+  for (const auto& [id, lm] : landmarks_) vis += static_cast<int>(visualTerms(lm).size());
+  stats_.num_visual_factors = vis;
+}
+
+void Estimator::pruneImu() {
+  TimeNs keep_from;
+  if (initialized_ && !window_.empty()) {
+    keep_from = window_.back()->t - secToNs(0.05);
+  } else {
+    const TimeNs oldest = init_frames_.empty() ? (imu_.empty() ? 0 : imu_.back().t)
+                                               : init_frames_.front().t;
+    keep_from = oldest - secToNs(cfg_.init_standstill_window_s + 0.1);
+  }
+  auto it = std::lower_bound(imu_.begin(), imu_.end(), keep_from,
+                             [](const ImuSample& s, TimeNs t) { return s.t < t; });
+  if (it != imu_.begin()) imu_.erase(imu_.begin(), it - 1);
+}
+
+}  // namespace gvio

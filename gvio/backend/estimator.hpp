@@ -1,0 +1,160 @@
+#pragma once
+// Sliding-window stereo-inertial estimator (paper eq. 11): IMU preintegration factors between
+// consecutive states, covariance-weighted stereo reprojection factors under a Cauchy loss,
+// and a marginalization prior with first-estimate Jacobians. Solved with Ceres'
+// Levenberg-Marquardt and a Schur-complement linear solver (landmarks eliminated first).
+//
+// Window: the `num_recent` newest frames plus up to `max_keyframes` older keyframes, every
+// state (T_w_b, v_w, b_g, b_a) chained to the next by an IMU factor. A recent frame that is
+// not a keyframe is dropped when it leaves the recent set (its visual factors removed, its
+// IMU interval merged into the next one's); when there are too many keyframes the oldest is
+// marginalized with the landmarks it hosts. Landmarks are created in keyframes only, by
+// stereo triangulation, as inverse depth along the left-camera bearing.
+//
+// Sequential use: addImu() for every sample up to a frame's time, then addFrame().
+#include <array>
+#include <deque>
+#include <memory>
+#include <optional>
+#include <string>
+#include <unordered_map>
+#include <vector>
+
+#include "gvio/backend/backend_config.hpp"
+#include "gvio/backend/preintegration.hpp"
+#include "gvio/core/calibration.hpp"
+#include "gvio/core/timer.hpp"
+#include "gvio/frontend/observations.hpp"
+#include "gvio/io/dataset.hpp"
+
+namespace ceres {
+class Problem;
+class CostFunction;
+class Manifold;
+class LossFunction;
+}  // namespace ceres
+
+namespace gvio {
+
+struct VisualTerm;
+
+struct State {
+  TimeNs t = 0;
+  SE3 T_w_b;
+  Vec3 v_w = Vec3::Zero();
+  Vec3 b_g = Vec3::Zero();
+  Vec3 b_a = Vec3::Zero();
+  bool valid = false;
+};
+
+enum class EstimatorStatus { kUninitialized, kTracking, kLost, kDiverged };
+const char* toString(EstimatorStatus s);
+
+struct BackendStats {
+  long frames = 0;
+  int num_states = 0;
+  int num_keyframes = 0;
+  int num_landmarks = 0;
+  int num_visual_factors = 0;
+  int num_imu_factors = 0;
+  int prior_dim = 0;             // tangent dimension of the marginalization prior
+  int prior_rank = 0;
+  double prior_condition = 0.0;  // largest / smallest eigenvalue of the prior's Hessian
+  double prior_max_condition = 0.0;
+  long outliers_dropped = 0;     // observations removed by the chi-square test
+  long landmarks_dropped = 0;    // landmarks removed (behind a camera, bad depth, no support)
+  long marginalizations = 0;
+  long frames_dropped = 0;
+  long reintegrations = 0;
+  int last_iterations = 0;
+  double last_final_cost = 0.0;
+  std::string init_method;       // "standstill" | "moving" | "given" | ""
+  TimeNs init_time = 0;          // frame time at which initialization succeeded
+  double init_data_s = 0.0;      // IMU/visual data consumed before initialization (s)
+  double marg_max_shift = 0.0;   // debug_check_marginalization: largest pose shift (tangent)
+};
+
+class Estimator {
+ public:
+  Estimator(const RigCalibration& rig, const BackendConfig& cfg);
+  ~Estimator();
+  Estimator(const Estimator&) = delete;
+  Estimator& operator=(const Estimator&) = delete;
+
+  void addImu(const ImuSample& s);
+  // Processes one frame; returns its state (valid == false before initialization or when
+  // the frame could not be processed, e.g. missing IMU data).
+  State addFrame(const FrameObservations& obs);
+
+  bool initialized() const { return initialized_; }
+  EstimatorStatus status() const { return status_; }
+  // Forgets everything (window, landmarks, prior, buffers) but keeps configuration/timers.
+  void reset();
+  // Skips the initializer: the next frame starts the window at `s` (t is ignored), with the
+  // configured initial prior. For tests with known truth and for re-localization.
+  void initializeWith(const State& s);
+
+  const BackendStats& stats() const { return stats_; }
+  const TimerRegistry& timers() const { return timers_; }
+  const BackendConfig& config() const { return cfg_; }
+  std::vector<State> windowStates() const;
+  State latestState() const;
+  // 6x6 covariance of the latest pose in the tangent (dt_w, dphi_b), R = R_est Exp(dphi),
+  // from the window's Gauss-Newton Hessian at the current estimate (robustified Jacobians,
+  // landmarks Schur-eliminated, prior included). Computed on demand (~10 ms for 25 states).
+  // False when unavailable (not initialized, singular).
+  bool latestPoseCovariance(Eigen::Matrix<double, 6, 6>* cov);
+
+  struct FrameState;
+  struct Landmark;
+  struct Prior;
+
+ private:
+  bool tryInitialize(const FrameObservations& obs);
+  void startWindow(const FrameObservations& obs, const State& s);
+  std::shared_ptr<ImuPreintegrator> preintegrate(TimeNs t0, TimeNs t1, const Vec3& bg,
+                                                 const Vec3& ba) const;
+  bool isKeyframe(const FrameState& f) const;
+  void addObservations(FrameState* f, const FrameObservations& obs);
+  void createLandmarks(FrameState* f);
+  void solve();
+  void buildProblem(ceres::Problem* problem, bool with_loss);
+  void rejectOutliers();
+  void reintegrateIfNeeded();
+  void maintainWindow();
+  void checkMarginalization();
+  void dropFrame(size_t index);
+  void marginalizeOldest();
+  void updateStatus(const FrameState& latest);
+  void updateStats();
+  void pruneImu();
+  State toState(const FrameState& f) const;
+  std::vector<VisualTerm> visualTerms(const Landmark& lm) const;
+  ceres::CostFunction* makeVisualCost(const Landmark& lm, const VisualTerm& v) const;
+  std::vector<double*> visualParams(Landmark& lm, const VisualTerm& v) const;
+
+  RigCalibration rig_;
+  ImuCalibration imu_calib_;  // noise scaled by cfg_.imu_noise_scale
+  BackendConfig cfg_;
+  Vec3 g_w_;
+  std::unique_ptr<ceres::Manifold> pose_manifold_;
+  std::unique_ptr<ceres::LossFunction> loss_;
+
+  std::vector<ImuSample> imu_;
+  std::deque<FrameObservations> init_frames_;
+  std::optional<State> given_init_;
+  bool initialized_ = false;
+  EstimatorStatus status_ = EstimatorStatus::kUninitialized;
+  int lost_count_ = 0;
+  bool tight_solve_ = false;  // converge fully (debug_check_marginalization)
+  TimeNs first_data_t_ = -1;
+
+  std::deque<std::unique_ptr<FrameState>> window_;
+  std::unordered_map<int64_t, Landmark> landmarks_;
+  std::unique_ptr<Prior> prior_;
+
+  BackendStats stats_;
+  TimerRegistry timers_;
+};
+
+}  // namespace gvio

@@ -1,0 +1,293 @@
+// Estimator: marginalization of the oldest keyframe (Schur complement, FEJ), outlier
+// rejection and the latest pose's covariance.
+#include <ceres/ceres.h>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Sparse>
+#include <map>
+
+#include "gvio/backend/estimator.hpp"
+#include "gvio/backend/estimator_internal.hpp"
+#include "gvio/backend/manifold.hpp"
+#include "gvio/backend/marginalization.hpp"
+
+namespace gvio {
+namespace {
+
+// A variable block of the marginalization system.
+struct MargVar {
+  double* ptr = nullptr;
+  int ambient = 0;
+  int tangent = 0;
+  int offset = 0;               // tangent offset in H
+  std::vector<double> x0;       // linearization point
+  Estimator::FrameState* frame = nullptr;
+  bool is_pose = false;
+};
+
+struct MargFactor {
+  std::unique_ptr<ceres::CostFunction> cost;
+  std::vector<double*> params;
+  bool robust = false;
+};
+
+}  // namespace
+
+void Estimator::rejectOutliers() {
+  std::vector<int64_t> bad_landmarks;
+  const SE3& T_b_c0 = rig_.stereo.T_b_c(0);
+  for (auto& [id, lm] : landmarks_) {
+    if (!(lm.inv_depth > 1.0 / (10.0 * cfg_.lm_max_depth)) ||
+        !(lm.inv_depth < 2.0 / cfg_.lm_min_depth)) {
+      bad_landmarks.push_back(id);
+      continue;
+    }
+    const Vec3 p_w =
+        poseFromParams(lm.host->pose.data()) * (T_b_c0 * Vec3(lm.bearing / lm.inv_depth));
+    bool behind = false;
+    for (const auto& v : visualTerms(lm)) {
+      const SE3 T_w_c = poseFromParams(v.target->pose.data()) * rig_.stereo.T_b_c(v.cam);
+      if ((T_w_c.inverse() * p_w).z() < 0.05) behind = true;
+    }
+    if (behind) {
+      bad_landmarks.push_back(id);
+      continue;
+    }
+    // Each observation is tested once, after the first solve that includes it (when its frame
+    // is the newest): repeating a 95% test every frame would discard good data at 5% a frame.
+    for (const auto& v : visualTerms(lm)) {
+      if (v.target != window_.back().get()) continue;
+      std::unique_ptr<ceres::CostFunction> c(makeVisualCost(lm, v));
+      const std::vector<double*> p = visualParams(lm, v);
+      Vec2 r;
+      c->Evaluate(p.data(), r.data(), nullptr);
+      if (r.squaredNorm() <= cfg_.outlier_chi2) continue;
+      ++stats_.outliers_dropped;
+      if (v.host_right) {
+        bad_landmarks.push_back(id);  // the stereo pair that defined it disagrees
+        break;
+      }
+      auto& o = v.target->obs.at(id);
+      if (v.cam == 1) {
+        o.has_right = false;
+      } else {
+        o.has_right = false;  // left failed: drop the whole observation
+        v.target->obs.erase(id);
+        break;  // terms now reference an erased observation: re-check next frame
+      }
+    }
+  }
+  for (int64_t id : bad_landmarks) {
+    if (landmarks_.erase(id)) ++stats_.landmarks_dropped;
+  }
+}
+
+void Estimator::marginalizeOldest() {
+  ScopedTimer timer(&timers_, "marginalization");
+  FrameState* m = window_[0].get();
+  FrameState* n1 = window_[1].get();
+
+  std::vector<MargVar> vars;
+  std::map<double*, size_t> index;
+  auto addVar = [&](double* ptr, FrameState* frame, bool is_pose, int ambient) {
+    if (index.count(ptr)) return;
+    MargVar v;
+    v.ptr = ptr;
+    v.ambient = ambient;
+    v.tangent = is_pose ? kPoseDof : ambient;
+    v.frame = frame;
+    v.is_pose = is_pose;
+    // First-estimate Jacobians: a block already in the prior keeps its linearization point.
+    if (!cfg_.marg_fej) {
+      v.x0.assign(ptr, ptr + ambient);
+    } else if (frame && is_pose && frame->has_fej_pose)
+      v.x0.assign(frame->fej_pose.begin(), frame->fej_pose.end());
+    else if (frame && !is_pose && frame->has_fej_sb)
+      v.x0.assign(frame->fej_sb.begin(), frame->fej_sb.end());
+    else
+      v.x0.assign(ptr, ptr + ambient);
+    index[ptr] = vars.size();
+    vars.push_back(std::move(v));
+  };
+
+  // Variables to remove first: the oldest state and the landmarks it hosts.
+  addVar(m->pose.data(), m, true, kPoseSize);
+  addVar(m->sb.data(), m, false, kSpeedBiasSize);
+  std::vector<int64_t> hosted;
+  for (auto& [id, lm] : landmarks_)
+    if (lm.host == m) {
+      hosted.push_back(id);
+      addVar(&lm.inv_depth, nullptr, false, 1);
+    }
+  const size_t num_marg_vars = vars.size();
+
+  std::vector<MargFactor> factors;
+  auto addFactor = [&](ceres::CostFunction* c, std::vector<double*> p, bool robust) {
+    factors.push_back({std::unique_ptr<ceres::CostFunction>(c), std::move(p), robust});
+  };
+  addFactor(new ImuFactor(n1->imu_from_prev, g_w_),
+            {m->pose.data(), m->sb.data(), n1->pose.data(), n1->sb.data()}, false);
+  addFactor(new BiasRandomWalkFactor(imu_calib_.gyro_random_walk, imu_calib_.accel_random_walk,
+                                     n1->imu_from_prev->dt()),
+            {m->sb.data(), n1->sb.data()}, false);
+  // Visual factors of the hosted landmarks; only keyframe targets enter the prior (recent
+  // non-keyframes will be dropped, and the prior must not reference them).
+  for (int64_t id : hosted) {
+    Landmark& lm = landmarks_.at(id);
+    for (const auto& v : visualTerms(lm)) {
+      if (!v.host_right && !v.target->keyframe) continue;
+      addFactor(makeVisualCost(lm, v), visualParams(lm, v), true);
+    }
+  }
+  if (prior_) addFactor(prior_->makeCost(), prior_->params(), false);
+  // Blanket variables, in order of appearance.
+  for (const auto& f : factors)
+    for (double* p : f.params) {
+      if (index.count(p)) continue;
+      FrameState* owner = nullptr;
+      bool is_pose = false;
+      for (auto& w : window_) {
+        if (p == w->pose.data()) owner = w.get(), is_pose = true;
+        if (p == w->sb.data()) owner = w.get();
+      }
+      addVar(p, owner, is_pose, is_pose ? kPoseSize : kSpeedBiasSize);
+    }
+  int dim = 0, marg_dim = 0;
+  for (size_t i = 0; i < vars.size(); ++i) {
+    vars[i].offset = dim;
+    dim += vars[i].tangent;
+    if (i < num_marg_vars) marg_dim = dim;
+  }
+
+  // Gauss-Newton system: Jacobians at x0 (FEJ), residuals at the current estimate moved to
+  // x0 to first order: r0 = r(x) - J (x (-) x0).
+  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(dim, dim);
+  Eigen::VectorXd b = Eigen::VectorXd::Zero(dim);
+  for (const auto& f : factors) {
+    const int nr = f.cost->num_residuals();
+    const size_t nb = f.params.size();
+    std::vector<double*> lin(nb);
+    std::vector<std::vector<double>> lin_store(nb);
+    for (size_t k = 0; k < nb; ++k) {
+      lin_store[k] = vars[index.at(f.params[k])].x0;
+      lin[k] = lin_store[k].data();
+    }
+    std::vector<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> Jamb(nb);
+    std::vector<double*> jac(nb);
+    for (size_t k = 0; k < nb; ++k) {
+      Jamb[k].resize(nr, vars[index.at(f.params[k])].ambient);
+      jac[k] = Jamb[k].data();
+    }
+    Eigen::VectorXd r_lin(nr), r_cur(nr);
+    f.cost->Evaluate(lin.data(), r_lin.data(), jac.data());
+    f.cost->Evaluate(f.params.data(), r_cur.data(), nullptr);
+    std::vector<Eigen::MatrixXd> Jt(nb);
+    Eigen::VectorXd r0 = r_cur;
+    for (size_t k = 0; k < nb; ++k) {
+      const MargVar& v = vars[index.at(f.params[k])];
+      Eigen::VectorXd dx;
+      if (v.is_pose) {
+        Eigen::Matrix<double, 7, 6, Eigen::RowMajor> P;
+        pose_manifold_->PlusJacobian(v.x0.data(), P.data());
+        Jt[k] = Jamb[k] * P;
+        dx = poseMinus(v.ptr, v.x0.data());
+      } else {
+        Jt[k] = Jamb[k];
+        dx = Eigen::Map<const Eigen::VectorXd>(v.ptr, v.ambient) -
+             Eigen::Map<const Eigen::VectorXd>(v.x0.data(), v.ambient);
+      }
+      r0 -= Jt[k] * dx;
+    }
+    if (f.robust) {
+      double rho[3];
+      loss_->Evaluate(r_cur.squaredNorm(), rho);
+      const double w = std::sqrt(std::max(rho[1], 0.0));
+      for (auto& J : Jt) J *= w;
+      r0 *= w;
+    }
+    // Accumulate block by block (a factor touches few blocks of the dense system).
+    for (size_t a = 0; a < nb; ++a) {
+      const MargVar& va = vars[index.at(f.params[a])];
+      b.segment(va.offset, va.tangent).noalias() += Jt[a].transpose() * r0;
+      for (size_t c = 0; c < nb; ++c) {
+        const MargVar& vc = vars[index.at(f.params[c])];
+        H.block(va.offset, vc.offset, va.tangent, vc.tangent).noalias() +=
+            Jt[a].transpose() * Jt[c];
+      }
+    }
+  }
+  const DensePrior dp = marginalizeDense(H, b, marg_dim, cfg_.marg_eigen_threshold);
+
+  auto prior = std::make_unique<Prior>();
+  for (size_t i = num_marg_vars; i < vars.size(); ++i) {
+    MargVar& v = vars[i];
+    prior->blocks.push_back({v.frame, v.is_pose});
+    prior->x_bar.push_back(v.x0);
+    if (v.is_pose && !v.frame->has_fej_pose) {
+      v.frame->has_fej_pose = true;
+      std::copy(v.x0.begin(), v.x0.end(), v.frame->fej_pose.begin());
+    }
+    if (!v.is_pose && !v.frame->has_fej_sb) {
+      v.frame->has_fej_sb = true;
+      std::copy(v.x0.begin(), v.x0.end(), v.frame->fej_sb.begin());
+    }
+  }
+  prior->r = dp.r;
+  prior->J = dp.J;
+  prior_ = dp.rank > 0 ? std::move(prior) : nullptr;
+  stats_.prior_dim = dp.dim;
+  stats_.prior_rank = dp.rank;
+  stats_.prior_condition = dp.condition;
+  stats_.prior_max_condition = std::max(stats_.prior_max_condition, dp.condition);
+  ++stats_.marginalizations;
+
+  for (int64_t id : hosted) landmarks_.erase(id);
+  // Observations of other landmarks by the removed frame are dropped with it.
+  window_.pop_front();
+  window_.front()->imu_from_prev.reset();
+}
+
+bool Estimator::latestPoseCovariance(Eigen::Matrix<double, 6, 6>* cov) {
+  if (!initialized_ || window_.empty()) return false;
+  ceres::Problem::Options po;
+  po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  ceres::Problem problem(po);
+  buildProblem(&problem, true);
+  // Landmarks first (each 1-dim, mutually independent: their Hessian block is diagonal).
+  ceres::Problem::EvaluateOptions eo;
+  int nl = 0;
+  for (auto& [id, lm] : landmarks_)
+    if (problem.HasParameterBlock(&lm.inv_depth)) {
+      eo.parameter_blocks.push_back(&lm.inv_depth);
+      ++nl;
+    }
+  for (auto& f : window_) {
+    eo.parameter_blocks.push_back(f->pose.data());
+    eo.parameter_blocks.push_back(f->sb.data());
+  }
+  ceres::CRSMatrix crs;
+  if (!problem.Evaluate(eo, nullptr, nullptr, nullptr, &crs)) return false;
+  Eigen::SparseMatrix<double, Eigen::RowMajor> J(crs.num_rows, crs.num_cols);
+  std::vector<Eigen::Triplet<double>> trip;
+  for (int r = 0; r < crs.num_rows; ++r)
+    for (int k = crs.rows[r]; k < crs.rows[r + 1]; ++k) trip.emplace_back(r, crs.cols[k], crs.values[k]);
+  J.setFromTriplets(trip.begin(), trip.end());
+  const Eigen::MatrixXd H = Eigen::MatrixXd(J.transpose() * J);
+  const int ns = crs.num_cols - nl;
+  Eigen::MatrixXd Hs = H.bottomRightCorner(ns, ns);
+  const Eigen::MatrixXd Hsl = H.bottomLeftCorner(ns, nl);
+  Eigen::VectorXd dinv(nl);
+  for (int i = 0; i < nl; ++i) dinv[i] = H(i, i) > 0 ? 1.0 / H(i, i) : 0.0;
+  Hs -= Hsl * dinv.asDiagonal() * Hsl.transpose();
+  // Only the latest state's columns of the inverse are needed.
+  Eigen::LDLT<Eigen::MatrixXd> ldlt(Hs);
+  if (ldlt.info() != Eigen::Success) return false;
+  const Eigen::MatrixXd E = Eigen::MatrixXd::Identity(ns, ns).rightCols(15);
+  const Eigen::MatrixXd C = ldlt.solve(E);
+  *cov = C.block<6, 6>(ns - 15, 0);
+  *cov = 0.5 * (*cov + cov->transpose());
+  return cov->allFinite();
+}
+
+}  // namespace gvio

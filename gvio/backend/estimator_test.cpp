@@ -1,0 +1,285 @@
+#include "gvio/backend/estimator.hpp"
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+
+#include "gvio/backend/backend_test_sim.hpp"
+
+namespace gvio {
+namespace {
+
+using backend_test::SimOptions;
+using backend_test::SimRun;
+
+TEST(Estimator, ThirtySecondsMediumMotionAte) {
+  SimOptions o;
+  o.duration_s = 30.0;
+  o.seed = 11;
+  const SimRun run = backend_test::simulate(o);
+  BackendConfig cfg;
+  Estimator est(run.rig, cfg);
+  const auto t0 = std::chrono::steady_clock::now();
+  int diverged = 0;
+  const auto states = backend_test::runEstimator(run, &est, [&](const State&) {
+    if (est.status() == EstimatorStatus::kDiverged) ++diverged;
+  });
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const auto ate = backend_test::ate(run, states);
+  const State last = states.back();
+  const State truth = backend_test::trueState(run, last.t);
+  const auto& st = est.stats();
+  std::printf("ATE rmse %.4f m max %.4f m over %d states, %.2f s wall (%.2f ms/frame)\n",
+              ate.rmse, ate.max, ate.matched, wall, 1e3 * wall / states.size());
+  std::printf("init %s at %.3f s; bg err %.5f (true %.5f) ba err %.4f (true %.4f)\n",
+              st.init_method.c_str(), nsToSec(st.init_time), (last.b_g - truth.b_g).norm(),
+              truth.b_g.norm(), (last.b_a - truth.b_a).norm(), truth.b_a.norm());
+  std::printf("states %d kf %d lm %d vis %d prior dim %d rank %d cond %.3g (max %.3g) outliers %ld "
+              "lm dropped %ld marg %ld dropped frames %ld reint %ld\n",
+              st.num_states, st.num_keyframes, st.num_landmarks, st.num_visual_factors,
+              st.prior_dim, st.prior_rank, st.prior_condition, st.prior_max_condition,
+              st.outliers_dropped, st.landmarks_dropped, st.marginalizations, st.frames_dropped,
+              st.reintegrations);
+  std::printf("%s", est.timers().table().c_str());
+  EXPECT_EQ(diverged, 0);
+  EXPECT_LT(ate.rmse, 0.03);
+  EXPECT_GT(ate.matched, static_cast<int>(run.frames.size()) - 25);
+}
+
+TEST(Estimator, StandstillStartInitializesWithinOneSecond) {
+  SimOptions o;
+  o.duration_s = 4.0;
+  o.standstill_s = 2.0;
+  o.seed = 3;
+  const SimRun run = backend_test::simulate(o);
+  Estimator est(run.rig, BackendConfig{});
+  const auto states = backend_test::runEstimator(run, &est);
+  ASSERT_TRUE(est.initialized());
+  EXPECT_EQ(est.stats().init_method, "standstill");
+  EXPECT_LE(est.stats().init_data_s, 1.0);
+  // Roll/pitch from gravity (the accel bias tilts it by ~|b_a|/g) and gyro bias from the mean.
+  const State first = *std::find_if(states.begin(), states.end(), [](const State& s) { return s.valid; });
+  const State truth = backend_test::trueState(run, first.t);
+  const Vec3 g_est = first.T_w_b.rotation().transpose() * Vec3::UnitZ();
+  const Vec3 g_true = truth.T_w_b.rotation().transpose() * Vec3::UnitZ();
+  const double tilt = std::acos(std::min(1.0, g_est.dot(g_true)));
+  std::printf("standstill init at %.3f s: tilt err %.4f rad, bg err %.2e (true |bg| %.2e)\n",
+              nsToSec(est.stats().init_time), tilt, (first.b_g - truth.b_g).norm(),
+              truth.b_g.norm());
+  EXPECT_LT(tilt, 0.02);
+  EXPECT_LT((first.b_g - truth.b_g).norm(), 1e-3);
+  EXPECT_LT(first.v_w.norm(), 1e-9);
+  // ...and it then tracks the start of the motion.
+  EXPECT_LT(backend_test::ate(run, states).rmse, 0.03);
+  EXPECT_EQ(est.status(), EstimatorStatus::kTracking);
+}
+
+TEST(Estimator, MovingStartInitializesWithinOneSecond) {
+  SimOptions o;
+  o.duration_s = 2.0;
+  o.seed = 4;
+  const SimRun run = backend_test::simulate(o);
+  Estimator est(run.rig, BackendConfig{});
+  const auto states = backend_test::runEstimator(run, &est);
+  ASSERT_TRUE(est.initialized());
+  EXPECT_EQ(est.stats().init_method, "moving");
+  EXPECT_LE(est.stats().init_data_s, 1.0);
+  const State first = *std::find_if(states.begin(), states.end(), [](const State& s) { return s.valid; });
+  const State truth = backend_test::trueState(run, first.t);
+  const Vec3 g_est = first.T_w_b.rotation().transpose() * Vec3::UnitZ();
+  const Vec3 g_true = truth.T_w_b.rotation().transpose() * Vec3::UnitZ();
+  const double tilt = std::acos(std::min(1.0, g_est.dot(g_true)));
+  // Velocity in the body frame (the world yaw is arbitrary).
+  const Vec3 v_err = first.T_w_b.rotation().transpose() * first.v_w -
+                     truth.T_w_b.rotation().transpose() * truth.v_w;
+  std::printf("moving init at %.3f s: tilt err %.4f rad, v err %.3f m/s (|v| %.2f), bg err %.2e\n",
+              nsToSec(est.stats().init_time), tilt, v_err.norm(), truth.v_w.norm(),
+              (first.b_g - truth.b_g).norm());
+  EXPECT_LT(tilt, 0.03);
+  EXPECT_LT(v_err.norm(), 0.1);
+  EXPECT_LT((first.b_g - truth.b_g).norm(), 5e-3);
+}
+
+TEST(Estimator, WindowWithMarginalizationAgreesWithBatch) {
+  SimOptions o;
+  o.duration_s = 3.0;
+  o.frame_rate_hz = 10.0;
+  o.seed = 8;
+  const SimRun run = backend_test::simulate(o);
+  // Every frame a keyframe: no frame is dropped, so the window differs from the batch only
+  // by marginalization (linearization at the first estimates).
+  BackendConfig win_cfg;
+  win_cfg.num_recent = 4;
+  win_cfg.max_keyframes = 8;
+  win_cfg.max_iterations = 20;
+  win_cfg.kf_max_interval_s = 0.0;
+  BackendConfig batch_cfg = win_cfg;
+  batch_cfg.num_recent = 1000;
+  batch_cfg.max_keyframes = 1000;
+  batch_cfg.max_solver_time_s = 10.0;
+  Estimator win(run.rig, win_cfg), batch(run.rig, batch_cfg);
+  State init = backend_test::trueState(run, 0);
+  init.b_g.setZero();
+  init.b_a.setZero();
+  win.initializeWith(init);
+  batch.initializeWith(init);
+  const auto sw = backend_test::runEstimator(run, &win);
+  const auto sb = backend_test::runEstimator(run, &batch);
+  EXPECT_GT(win.stats().marginalizations, 15);
+  EXPECT_EQ(batch.stats().marginalizations, 0);
+  const State a = sw.back(), b = sb.back();
+  const State truth = backend_test::trueState(run, b.t);
+  const double dp = (a.T_w_b.translation() - b.T_w_b.translation()).norm();
+  const double dr = so3::log(Quat(a.T_w_b.so3().conjugate() * b.T_w_b.so3())).norm();
+  const double err_batch = (b.T_w_b.translation() - truth.T_w_b.translation()).norm();
+  std::printf("window vs batch (last pose): dp %.4f m, dR %.5f rad; batch err %.4f m, window "
+              "err %.4f m; marginalizations %ld, prior dim %d\n",
+              dp, dr, err_batch, (a.T_w_b.translation() - truth.T_w_b.translation()).norm(),
+              win.stats().marginalizations, win.stats().prior_dim);
+  // Tolerance: the window loses the long-track constraints of marginalized landmarks (they
+  // are re-triangulated in a newer keyframe), ~1 cm over these 3 s.
+  EXPECT_LT(dp, 0.015);
+  EXPECT_LT(dr, 0.002);
+}
+
+// Converge, marginalize, re-solve: with every block linearized at the current estimate the
+// Schur-complement prior reproduces the removed factors' gradient and Hessian, so the
+// optimum must not move. With FEJ, older prior blocks keep their first-estimate Jacobians,
+// which shifts the optimum slightly along weakly observed (gauge-like) directions.
+TEST(Estimator, MarginalizationPreservesTheOptimum) {
+  SimOptions o;
+  o.duration_s = 2.5;
+  o.frame_rate_hz = 10.0;
+  o.seed = 9;
+  const SimRun run = backend_test::simulate(o);
+  State init = backend_test::trueState(run, 0);
+  init.b_g.setZero();
+  init.b_a.setZero();
+  for (bool fej : {false, true}) {
+    BackendConfig cfg;
+    cfg.num_recent = 3;
+    cfg.max_keyframes = 3;
+    cfg.kf_max_interval_s = 0.0;
+    cfg.debug_check_marginalization = true;
+    cfg.marg_fej = fej;
+    Estimator est(run.rig, cfg);
+    est.initializeWith(init);
+    backend_test::runEstimator(run, &est);
+    std::printf("fej %d: marginalizations %ld, largest state shift after marginalization %.2e\n",
+                fej, est.stats().marginalizations, est.stats().marg_max_shift);
+    EXPECT_GT(est.stats().marginalizations, 10);
+    EXPECT_LT(est.stats().marg_max_shift, fej ? 1e-2 : 1e-4);
+  }
+}
+
+// Wilson-Hilferty approximation of the chi-square quantile with n dof (z: normal quantile).
+double chi2Quantile(double n, double z) {
+  const double a = 2.0 / (9.0 * n);
+  return n * std::pow(1.0 - a + z * std::sqrt(a), 3.0);
+}
+
+TEST(Estimator, LatestPoseNeesIsConsistent) {
+  SimOptions o;
+  o.duration_s = 15.0;
+  o.seed = 21;
+  const SimRun run = backend_test::simulate(o);
+  BackendConfig cfg;
+  Estimator est(run.rig, cfg);
+  State init = backend_test::trueState(run, 0);
+  init.b_g.setZero();
+  init.b_a.setZero();
+  est.initializeWith(init);
+  // NEES of the latest pose, e = (t_true - t_est, Log(R_est^T R_true)), against the 6x6
+  // covariance from the window's Hessian, sampled every 10th frame (0.5 s) after 1 s.
+  std::vector<double> nees;
+  int frame = 0;
+  backend_test::runEstimator(run, &est, [&](const State& s) {
+    if (++frame % 10 != 0 || nsToSec(s.t) < 1.0) return;
+    Eigen::Matrix<double, 6, 6> C;
+    ASSERT_TRUE(est.latestPoseCovariance(&C));
+    const State truth = backend_test::trueState(run, s.t);
+    Vec6 e;
+    e.head<3>() = truth.T_w_b.translation() - s.T_w_b.translation();
+    e.tail<3>() = so3::log(Quat(s.T_w_b.so3().conjugate() * truth.T_w_b.so3()));
+    nees.push_back(e.dot(C.ldlt().solve(e)));
+  });
+  ASSERT_GT(nees.size(), 20u);
+  double mean = 0.0;
+  for (double v : nees) mean += v;
+  mean /= nees.size();
+  const double k = static_cast<double>(nees.size());
+  const double lo = chi2Quantile(6.0 * k, -1.959964) / k;
+  const double hi = chi2Quantile(6.0 * k, 1.959964) / k;
+  std::printf("average NEES %.2f over %zu samples; 95%% band [%.2f, %.2f] (6 dof)\n", mean,
+              nees.size(), lo, hi);
+  EXPECT_GT(mean, lo);
+  EXPECT_LT(mean, hi);
+}
+
+TEST(Estimator, GrossOutliersAreDropped) {
+  SimOptions o;
+  o.duration_s = 6.0;
+  o.seed = 13;
+  o.outlier_fraction = 0.03;
+  const SimRun run = backend_test::simulate(o);
+  Estimator est(run.rig, BackendConfig{});
+  const auto states = backend_test::runEstimator(run, &est);
+  const double rmse = backend_test::ate(run, states).rmse;
+  std::printf("3%% outliers: ATE %.4f m, observations dropped %ld, landmarks dropped %ld\n", rmse,
+              est.stats().outliers_dropped, est.stats().landmarks_dropped);
+  EXPECT_GT(est.stats().outliers_dropped, 100);
+  EXPECT_LT(rmse, 0.03);
+  EXPECT_EQ(est.status(), EstimatorStatus::kTracking);
+}
+
+TEST(Estimator, ReportsLostAndResets) {
+  SimOptions o;
+  o.duration_s = 2.0;
+  o.seed = 2;
+  SimRun run = backend_test::simulate(o);
+  for (size_t k = 20; k < run.frames.size(); ++k) run.frames[k].features.clear();  // blind
+  BackendConfig cfg;
+  Estimator est(run.rig, cfg);
+  est.initializeWith(backend_test::trueState(run, 0));
+  backend_test::runEstimator(run, &est);
+  EXPECT_EQ(est.status(), EstimatorStatus::kLost);
+  est.reset();
+  EXPECT_FALSE(est.initialized());
+  EXPECT_EQ(est.status(), EstimatorStatus::kUninitialized);
+  EXPECT_EQ(est.stats().num_landmarks, 0);
+  // NaN IMU samples are skipped, not integrated.
+  ImuSample bad;
+  bad.t = 1;
+  bad.gyro = Vec3::Constant(std::numeric_limits<double>::quiet_NaN());
+  est.addImu(bad);
+  const State s = est.addFrame(run.frames[0]);
+  EXPECT_FALSE(s.valid);
+}
+
+TEST(BackendConfig, EveryParameterIsBoundWithDoc) {
+  ConfigSchema schema;
+  BackendConfig cfg;
+  bindBackendConfig(schema, &cfg);
+  EXPECT_GE(schema.keys().size(), 40u);
+  for (const auto& k : schema.keys()) EXPECT_EQ(k.rfind("backend.", 0), 0u) << k;
+  schema.loadYamlText("backend:\n  window:\n    num_recent: 4\n  loss:\n    cauchy_scale: 2.5\n",
+                      "test");
+  EXPECT_EQ(cfg.num_recent, 4);
+  EXPECT_DOUBLE_EQ(cfg.cauchy_scale, 2.5);
+  schema.applyOverride("backend.solver.linear_solver=sparse_schur");
+  EXPECT_EQ(cfg.linear_solver, "sparse_schur");
+  EXPECT_THROW(schema.applyOverride("backend.solver.linear_solver=cholesky"), std::exception);
+  EXPECT_THROW(Estimator(eurocRig(), [] {
+                 BackendConfig c;
+                 c.max_keyframes = 1;
+                 return c;
+               }()),
+               std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace gvio
