@@ -111,6 +111,14 @@ void BM_FrontendKlt300(benchmark::State& s) {
   cfg.detector.max_features = 300;
   runFrontend(s, cfg);
 }
+// A budget profile: 200 features, 15 px KLT window, 2 pyramid levels.
+void BM_FrontendKltBudget(benchmark::State& s) {
+  FrontendConfig cfg = kltConfig();
+  cfg.detector.max_features = 200;
+  cfg.klt.win_px = 15;
+  cfg.klt.pyr_levels = 2;
+  runFrontend(s, cfg);
+}
 
 void BM_Pyramid(benchmark::State& state) {
   cv::setNumThreads(1);
@@ -137,6 +145,7 @@ void BM_KltTrack(benchmark::State& state) {
 
 BENCHMARK(BM_FrontendKlt)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_FrontendKlt300)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_FrontendKltBudget)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_FrontendDense)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_FrontendDenseFast)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Pyramid)->Unit(benchmark::kMillisecond);

@@ -13,9 +13,9 @@ DisFlow::DisFlow(const DenseConfig& cfg) : cfg_(cfg) {
   else if (cfg.preset != "medium")
     throw std::invalid_argument("dense.preset: unknown DIS preset '" + cfg.preset + "'");
   dis_ = cv::DISOpticalFlow::create(preset);
-  dis_->setFinestScale(cfg.finest_scale);
-  dis_->setGradientDescentIterations(cfg.grad_desc_iters);
-  dis_->setVariationalRefinementIterations(cfg.var_refine_iters);
+  if (cfg.finest_scale >= 0) dis_->setFinestScale(cfg.finest_scale);
+  if (cfg.grad_desc_iters >= 0) dis_->setGradientDescentIterations(cfg.grad_desc_iters);
+  if (cfg.var_refine_iters >= 0) dis_->setVariationalRefinementIterations(cfg.var_refine_iters);
 }
 
 cv::Mat DisFlow::compute(const cv::Mat& a, const cv::Mat& b) {

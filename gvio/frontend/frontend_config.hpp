@@ -43,10 +43,11 @@ struct KltConfig {
 // Classical dense matcher: OpenCV DIS optical flow, left->right plus right->left for the
 // left-right consistency error used as the uncertainty proxy.
 struct DenseConfig {
-  std::string preset = "medium";  // DIS preset: ultrafast | fast | medium
-  int finest_scale = 1;           // finest pyramid level DIS computes (0 = full resolution)
-  int grad_desc_iters = 25;       // gradient descent iterations per patch
-  int var_refine_iters = 5;       // variational refinement iterations (0 = off)
+  std::string preset = "fast";  // DIS preset: ultrafast | fast | medium
+  // Overrides of the preset (-1 keeps the preset's value).
+  int finest_scale = -1;        // finest pyramid level DIS computes (0 = full resolution)
+  int grad_desc_iters = -1;     // gradient descent iterations per patch
+  int var_refine_iters = -1;    // variational refinement iterations (0 = off)
   double fb_cap_px = 8.0;         // consistency error clamped here before normalization (eq. 6)
   double norm_eps = 1e-6;         // epsilon of eq. 6
 };

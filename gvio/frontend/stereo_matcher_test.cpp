@@ -63,8 +63,9 @@ TEST(StereoMatcher, ErrorOnAKnownPlanarDisparity) {
   FrontendConfig cfg;
   // A rectified synthetic pair: the KLT guess from the real rig would not help here.
   cfg.stereo.klt_init_depth_m = 0.0;
-  for (const std::string name : {"klt", "dense"}) {
-    auto m = makeStereoMatcher(name, cfg, test::eurocStereo());
+  for (const std::string name : {"klt", "dense", "dense-medium"}) {
+    cfg.dense.preset = name == "dense-medium" ? "medium" : "fast";
+    auto m = makeStereoMatcher(name == "klt" ? "klt" : "dense", cfg, test::eurocStereo());
     const MatchError e = planarError(*m, pair);
     std::printf("%-5s planar stereo: median error %.3f px, p90 %.3f px, valid %.1f%%\n",
                 name.c_str(), e.median, e.p90, 100 * e.valid);
