@@ -74,9 +74,12 @@ TEST(Pipeline, SequentialAndThreadedAgree) {
   o.seed = 5;
   o.duration_s = 6.0;
   const std::string ds = ensureSequence("room_clean_6s_seed5", o);
+  // No wall-clock limit on the solver: with one, results depend on the machine's load.
   SystemConfig seq = testConfig();
   seq.pipeline.threaded = false;
-  SystemConfig thr = testConfig();
+  seq.backend.max_solver_time_s = 1e3;
+  SystemConfig thr = seq;
+  thr.pipeline.threaded = true;
   const RunResult a = runOn(ds, seq), b = runOn(ds, thr);
   ASSERT_EQ(a.trajectory.size(), b.trajectory.size());
   // The threaded pipeline hands the front-end the latest gyro bias, which may be one frame
@@ -86,11 +89,16 @@ TEST(Pipeline, SequentialAndThreadedAgree) {
     max_diff = std::max(max_diff, (a.trajectory[i].T_w_b.translation() -
                                    b.trajectory[i].T_w_b.translation()).norm());
   EXPECT_LT(max_diff, 0.02);
-  // Sequential runs are deterministic.
+  std::printf("threaded vs sequential: max position difference %.5f m\n", max_diff);
+  // Sequential runs repeat (to rounding: OpenCV's parallel loops may sum in another order).
   const RunResult c = runOn(ds, seq);
   ASSERT_EQ(a.trajectory.size(), c.trajectory.size());
+  double rerun_diff = 0;
   for (size_t i = 0; i < a.trajectory.size(); ++i)
-    EXPECT_EQ(a.trajectory[i].T_w_b.translation(), c.trajectory[i].T_w_b.translation());
+    rerun_diff = std::max(rerun_diff, (a.trajectory[i].T_w_b.translation() -
+                                       c.trajectory[i].T_w_b.translation()).norm());
+  EXPECT_LT(rerun_diff, 1e-6);
+  std::printf("sequential rerun: max position difference %.3g m\n", rerun_diff);
 }
 
 TEST(Pipeline, HeavilyDegradedSequenceCompletesAndReportsStatus) {
