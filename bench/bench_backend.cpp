@@ -16,16 +16,20 @@ const SimRun& benchRun() {
     SimOptions o;
     o.duration_s = 40.0;
     o.seed = 5;
+    o.max_features = 100;  // ~150 landmarks alive in a 25-state window
     return gvio::backend_test::simulate(o);
   }();
   return run;
 }
 
-void runFrames(benchmark::State& state, const std::string& linear_solver, int max_iterations) {
+void runFrames(benchmark::State& state, const std::string& linear_solver, int max_iterations,
+               const std::string& dense_backend = "eigen") {
   const SimRun& run = benchRun();
   gvio::BackendConfig cfg;
+  cfg.dense_backend = dense_backend;
   cfg.linear_solver = linear_solver;
   cfg.max_iterations = max_iterations;
+  cfg.max_solver_time_s = 10.0;  // iteration-limited, so the work per frame is load-independent
   gvio::Estimator est(run.rig, cfg);
   size_t imu_i = 0, frame_i = 0;
   auto step = [&]() {
@@ -68,11 +72,15 @@ void runFrames(benchmark::State& state, const std::string& linear_solver, int ma
 void BM_WindowFrameDenseSchur(benchmark::State& state) {
   runFrames(state, "dense_schur", static_cast<int>(state.range(0)));
 }
+void BM_WindowFrameDenseSchurLapack(benchmark::State& state) {
+  runFrames(state, "dense_schur", static_cast<int>(state.range(0)), "lapack");
+}
 void BM_WindowFrameSparseSchur(benchmark::State& state) {
   runFrames(state, "sparse_schur", static_cast<int>(state.range(0)));
 }
 
 BENCHMARK(BM_WindowFrameDenseSchur)->Arg(8)->Arg(4)->Iterations(300)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_WindowFrameDenseSchurLapack)->Arg(8)->Iterations(300)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_WindowFrameSparseSchur)->Arg(8)->Iterations(300)->Unit(benchmark::kMillisecond);
 
 }  // namespace

@@ -30,6 +30,8 @@ void bindBackendConfig(ConfigSchema& s, BackendConfig* c) {
   s.addChoice(p + "solver.linear_solver", &c->linear_solver, {"dense_schur", "sparse_schur"},
               "Schur-complement linear solver (landmarks eliminated first)");
   s.add(p + "solver.num_threads", &c->num_threads, "Ceres threads");
+  s.addChoice(p + "solver.dense_backend", &c->dense_backend, {"eigen", "lapack"},
+              "dense linear algebra of the reduced (Schur) system: Eigen or LAPACK/BLAS");
   s.add(p + "imu.gravity", &c->gravity, "gravity magnitude (m/s^2), along -z of the world");
   s.add(p + "imu.noise_scale", &c->imu_noise_scale,
         "multiplies the calibration's IMU noise densities and random walks");

@@ -28,6 +28,7 @@ struct BackendConfig {
   double max_solver_time_s = 0.05;
   std::string linear_solver = "dense_schur";
   int num_threads = 1;
+  std::string dense_backend = "eigen";  // dense factorization of the reduced camera system
   // IMU.
   double gravity = 9.81;
   double imu_noise_scale = 1.0;        // multiplies the calibration's noise densities

@@ -434,6 +434,8 @@ void Estimator::solve() {
   opts.max_solver_time_in_seconds = cfg_.max_solver_time_s;
   opts.num_threads = cfg_.num_threads;
   opts.logging_type = ceres::SILENT;
+  opts.dense_linear_algebra_library_type =
+      cfg_.dense_backend == "lapack" ? ceres::LAPACK : ceres::EIGEN;
   if (tight_solve_) {
     opts.function_tolerance = 1e-14;
     opts.gradient_tolerance = 1e-16;
