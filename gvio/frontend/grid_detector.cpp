@@ -76,6 +76,7 @@ std::vector<cv::Point2f> GridDetector::detect(const cv::Mat& img,
   int budget = cfg_.max_features > 0
                    ? std::max(0, cfg_.max_features - static_cast<int>(existing.size()))
                    : 1 << 30;
+  if (budget == 0) return {};  // the pool is full: skip the per-cell FAST passes
   std::vector<cv::KeyPoint> candidates;
   for (int row = 0; row < rows_; ++row) {
     for (int col = 0; col < cols_; ++col) {
