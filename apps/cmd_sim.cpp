@@ -15,8 +15,7 @@ void addSim(CLI::App& app, ExitCode* rc) {
     std::string scene = "room", motion = "medium", degrade;
   };
   auto args = std::make_shared<Args>();
-  cmd->add_option("--out", args->o.out_dir, "Output folder (gets mav0/ and README.md)")
-      ->required();
+  cmd->add_option("--out", args->o.out_dir, "Output folder (gets mav0/ and README.md)")->required();
   cmd->add_option("--seed", args->o.seed, "Random seed (same seed, same bytes)")
       ->capture_default_str();
   cmd->add_option("--duration", args->o.duration_s, "Seconds to simulate")->capture_default_str();

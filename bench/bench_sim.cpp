@@ -65,10 +65,10 @@ void BM_WriteSequence(benchmark::State& state) {
     o.standstill_s = 0.5;
     o.threads = 2;
     const SimSummary s = simulate(o);
-    state.counters["ms_per_image"] = benchmark::Counter(
-        1e3 * s.render_seconds / (2.0 * s.frames), benchmark::Counter::kAvgIterations);
-    state.counters["setup_s"] = benchmark::Counter(s.setup_seconds,
-                                                   benchmark::Counter::kAvgIterations);
+    state.counters["ms_per_image"] = benchmark::Counter(1e3 * s.render_seconds / (2.0 * s.frames),
+                                                        benchmark::Counter::kAvgIterations);
+    state.counters["setup_s"] =
+        benchmark::Counter(s.setup_seconds, benchmark::Counter::kAvgIterations);
   }
   std::filesystem::remove_all(out);
 }

@@ -1,8 +1,8 @@
 #include "gvio/sim/degradations.hpp"
 
-#include <opencv2/imgproc.hpp>
 #include <algorithm>
 #include <cmath>
+#include <opencv2/imgproc.hpp>
 #include <sstream>
 #include <stdexcept>
 

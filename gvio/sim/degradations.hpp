@@ -1,9 +1,9 @@
 #pragma once
 // Controllable image degradations (`--degrade name[:strength][@t0-t1],...`) and the sensor
 // model that turns rendered radiance into 8-bit pixels (gain, lens blobs, shot + read noise).
-#include <opencv2/core.hpp>
 #include <cstdint>
 #include <limits>
+#include <opencv2/core.hpp>
 #include <string>
 #include <vector>
 
@@ -68,8 +68,8 @@ class DegradationModel {
   uint64_t seed_ = 0;
   SensorNoise noise_;
   std::vector<Body> bodies_;
-  cv::Mat blob_alpha_[2];          // CV_32F lens-blob opacity per camera (empty: none)
-  std::vector<float> normals_;     // table of standard normals for fast pixel noise
+  cv::Mat blob_alpha_[2];       // CV_32F lens-blob opacity per camera (empty: none)
+  std::vector<float> normals_;  // table of standard normals for fast pixel noise
 };
 
 }  // namespace gvio::sim

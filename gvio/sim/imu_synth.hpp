@@ -21,8 +21,8 @@ struct ImuSynthOptions {
   bool noise_free = false;  // no white noise, no random walk, zero initial biases
   // Initial biases are drawn from N(0, sigma^2) per axis (EuRoC's ADIS16448 shows gyro biases
   // of a few 1e-2 rad/s and accel biases of a few 1e-2 m/s^2); ignored when noise_free.
-  double initial_gyro_bias_sigma = 0.01;    // rad/s
-  double initial_accel_bias_sigma = 0.05;   // m/s^2
+  double initial_gyro_bias_sigma = 0.01;   // rad/s
+  double initial_accel_bias_sigma = 0.05;  // m/s^2
 };
 
 struct ImuSynthResult {

@@ -57,6 +57,72 @@ inline bool sphereInCone(const Sphere& s, const float* o, const float* axis, flo
   return v[0] * axis[0] + v[1] * axis[1] + v[2] * axis[2] >= cos_sum * d;
 }
 
+// Per-frame constants of Renderer::render.
+struct RenderCtx {
+  const CameraRays& R;
+  const World& world;
+  float M[9];  // R_w_c, row-major
+  float o[3];  // camera centre in world
+  float contrast;
+  void rotate(const float* b, float* d) const {
+    d[0] = M[0] * b[0] + M[1] * b[1] + M[2] * b[2];
+    d[1] = M[3] * b[0] + M[4] * b[1] + M[5] * b[2];
+    d[2] = M[6] * b[0] + M[7] * b[1] + M[8] * b[2];
+  }
+};
+
+// Shades pixels [x0, x1) x [y0, y1) against the tile's candidate boxes: s x s rays per pixel,
+// averaged; one more ray through the pixel centre for the depth.
+void shadeTile(const RenderCtx& ctx, int x0, int x1, int y0, int y1, const Box* const* cp, int nc,
+               cv::Mat* radiance, cv::Mat* depth) {
+  const CameraRays& R = ctx.R;
+  const World& world_ = ctx.world;
+  const float* o = ctx.o;
+  const int ss = R.supersample * R.supersample;
+  const float inv_ss = 1.0f / ss, inv_s = 1.0f / R.supersample;
+  const float contrast = ctx.contrast;
+  const std::vector<Texture>& tex = world_.textures;
+  const float sky = world_.sky_brightness;
+  auto rotate = [&ctx](const float* b, float* d) { ctx.rotate(b, d); };
+  for (int y = y0; y < y1; ++y) {
+    float* out = radiance->ptr<float>(y);
+    float* dout = depth ? depth->ptr<float>(y) : nullptr;
+    for (int x = x0; x < x1; ++x) {
+      const size_t i = static_cast<size_t>(y) * R.width + x;
+      if (!R.valid[i]) {
+        out[x] = 0.0f;
+        if (dout) dout[x] = 0.0f;
+        continue;
+      }
+      const float ang = R.pixel_angle[i] * inv_s;
+      float acc = 0.0f;
+      const float* b = &R.samples[i * ss * 3];
+      for (int j = 0; j < ss; ++j, b += 3) {
+        float d[3];
+        rotate(b, d);
+        const RayHit h = world_.intersectCandidates(o, d, cp, nc);
+        if (h.surface < 0) {
+          acc += sky * (0.92f + 0.08f * d[2]);
+          continue;
+        }
+        const Texture& t = tex[h.surface];
+        const float foot = h.t * ang / std::max(h.cos_incidence, 0.1f);
+        float a = t.sample(h.u, h.v, foot);
+        if (contrast != 1.0f) a = t.mean + contrast * (a - t.mean);
+        acc += a * h.shade;
+      }
+      out[x] = acc * inv_ss;
+      if (dout) {
+        const float* c = &R.centres[i * 3];
+        float d[3];
+        rotate(c, d);
+        const RayHit h = world_.intersectCandidates(o, d, cp, nc);
+        dout[x] = h.surface < 0 ? 0.0f : h.t * c[2];
+      }
+    }
+  }
+}
+
 }  // namespace
 
 CameraRays precomputeRays(const CameraModel& cam, int s) {
@@ -124,17 +190,14 @@ void Renderer::render(int cam, const SE3& T_w_c, const FrameScene& scene, cv::Ma
     radiance->create(R.height, R.width, CV_32F);
     if (depth) depth->create(R.height, R.width, CV_32F);
   }
+  RenderCtx ctx{R, world_, {}, {}, scene.texture_contrast};
   const Eigen::Matrix3f Rwc = T_w_c.rotation().cast<float>();
-  float M[9];  // row-major copy: the hot loop uses plain floats
-  for (int r = 0; r < 3; ++r)
-    for (int c = 0; c < 3; ++c) M[3 * r + c] = Rwc(r, c);
+  for (int r = 0; r < 3; ++r)  // plain floats in the hot loop
+    for (int c = 0; c < 3; ++c) ctx.M[3 * r + c] = Rwc(r, c);
   const V3f of = T_w_c.translation().cast<float>();
-  const float o[3] = {of.x(), of.y(), of.z()};
-  auto rotate = [&M](const float* b, float* d) {
-    d[0] = M[0] * b[0] + M[1] * b[1] + M[2] * b[2];
-    d[1] = M[3] * b[0] + M[4] * b[1] + M[5] * b[2];
-    d[2] = M[6] * b[0] + M[7] * b[1] + M[8] * b[2];
-  };
+  for (int a = 0; a < 3; ++a) ctx.o[a] = of[a];
+  const float* o = ctx.o;
+  auto rotate = [&ctx](const float* b, float* d) { ctx.rotate(b, d); };
   // Every object this frame (static and moving) with its bounding sphere.
   std::vector<const Box*> objects;
   for (const Box& b : world_.boxes) objects.push_back(&b);
@@ -145,11 +208,6 @@ void Renderer::render(int cam, const SE3& T_w_c, const FrameScene& scene, cv::Ma
     const V3f c = 0.5f * (objects[k]->lo + objects[k]->hi);
     spheres[k] = {{c.x(), c.y(), c.z()}, 0.5f * (objects[k]->hi - objects[k]->lo).norm() + 1e-3f};
   }
-  const int ss = R.supersample * R.supersample;
-  const float inv_ss = 1.0f / ss, inv_s = 1.0f / R.supersample;
-  const float contrast = scene.texture_contrast;
-  const std::vector<Texture>& tex = world_.textures;
-  const float sky = world_.sky_brightness;
   std::vector<int> super_cand, tile_cand;
   std::vector<const Box*> cand;
   const int T = CameraRays::kTile, S = CameraRays::kSuper;
@@ -170,53 +228,16 @@ void Renderer::render(int cam, const SE3& T_w_c, const FrameScene& scene, cv::Ma
           cand.clear();
           for (int k : super_cand)
             if (sphereInCone(spheres[k], o, axis, tc[3], tc[4])) cand.push_back(objects[k]);
-          const int nc = static_cast<int>(cand.size());
-          const Box* const* cp = cand.data();
-          for (int y = y0; y < y1; ++y) {
-            float* out = radiance->ptr<float>(y);
-            float* dout = depth ? depth->ptr<float>(y) : nullptr;
-            for (int x = tx * T; x < std::min(tx * T + T, R.width); ++x) {
-              const size_t i = static_cast<size_t>(y) * R.width + x;
-              if (!R.valid[i]) {
-                out[x] = 0.0f;
-                if (dout) dout[x] = 0.0f;
-                continue;
-              }
-              const float ang = R.pixel_angle[i] * inv_s;
-              float acc = 0.0f;
-              const float* b = &R.samples[i * ss * 3];
-              for (int j = 0; j < ss; ++j, b += 3) {
-                float d[3];
-                rotate(b, d);
-                const RayHit h = world_.intersectCandidates(o, d, cp, nc);
-                if (h.surface < 0) {
-                  acc += sky * (0.92f + 0.08f * d[2]);
-                  continue;
-                }
-                const Texture& t = tex[h.surface];
-                const float foot = h.t * ang / std::max(h.cos_incidence, 0.1f);
-                float a = t.sample(h.u, h.v, foot);
-                if (contrast != 1.0f) a = t.mean + contrast * (a - t.mean);
-                acc += a * h.shade;
-              }
-              out[x] = acc * inv_ss;
-              if (dout) {
-                const float* c = &R.centres[i * 3];
-                float d[3];
-                rotate(c, d);
-                const RayHit h = world_.intersectCandidates(o, d, cp, nc);
-                dout[x] = h.surface < 0 ? 0.0f : h.t * c[2];
-              }
-            }
-          }
+          shadeTile(ctx, tx * T, std::min(tx * T + T, R.width), y0, y1, cand.data(),
+                    static_cast<int>(cand.size()), radiance, depth);
         }
       }
     }
   }
 }
 
-void Renderer::renderParallel(int cam, const SE3& T_w_c, const FrameScene& scene,
-                              cv::Mat* radiance, cv::Mat* depth, int threads) const {
+void Renderer::renderParallel(int cam, const SE3& T_w_c, const FrameScene& scene, cv::Mat* radiance,
+                              cv::Mat* depth, int threads) const {
   const CameraRays& R = rays_[cam];
   radiance->create(R.height, R.width, CV_32F);
   if (depth) depth->create(R.height, R.width, CV_32F);
@@ -243,8 +264,8 @@ bool Renderer::pixelHit(int cam, const SE3& T_w_c, int x, int y, const FrameScen
   // Double precision along the same ray as the depth image.
   const Vec3 b(R.centres[i * 3], R.centres[i * 3 + 1], R.centres[i * 3 + 2]);
   const Vec3 d = T_w_c.so3() * b;
-  const RayHit h = world_.intersect(T_w_c.translation().cast<float>(), d.cast<float>(), 1e4f,
-                                    scene.dynamic);
+  const RayHit h =
+      world_.intersect(T_w_c.translation().cast<float>(), d.cast<float>(), 1e4f, scene.dynamic);
   if (h.surface < 0) return false;
   *p_w = T_w_c.translation() + static_cast<double>(h.t) * d;
   return true;

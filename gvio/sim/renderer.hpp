@@ -45,15 +45,14 @@ class Renderer {
   // Renders camera `cam` at pose T_w_c: radiance (CV_32F, [0, 1]) and optionally depth (CV_32F,
   // z of the hit in the camera frame, 0 where the ray hits nothing). Only rows [row0, row1)
   // are written (the images must then be allocated by the caller); row1 < 0: all rows.
-  void render(int cam, const SE3& T_w_c, const FrameScene& scene, cv::Mat* radiance,
-              cv::Mat* depth, int row0 = 0, int row1 = -1) const;
+  void render(int cam, const SE3& T_w_c, const FrameScene& scene, cv::Mat* radiance, cv::Mat* depth,
+              int row0 = 0, int row1 = -1) const;
   // Same, splitting rows over `threads` std::threads.
   void renderParallel(int cam, const SE3& T_w_c, const FrameScene& scene, cv::Mat* radiance,
                       cv::Mat* depth, int threads) const;
 
   // The world point seen at the centre of pixel (x, y) (false if the ray hits nothing).
-  bool pixelHit(int cam, const SE3& T_w_c, int x, int y, const FrameScene& scene,
-                Vec3* p_w) const;
+  bool pixelHit(int cam, const SE3& T_w_c, int x, int y, const FrameScene& scene, Vec3* p_w) const;
 
   const CameraRays& rays(int cam) const { return rays_[cam]; }
   const World& world() const { return world_; }

@@ -89,8 +89,8 @@ TEST(Renderer, RoomImagesAreTexturedAndCornerRich) {
     cv::meanStdDev(u8, mean, stddev);
     std::vector<cv::KeyPoint> kp;
     cv::FAST(u8, kp, 20);
-    std::printf("[ measured ] t=%.1f mean %.0f std %.0f FAST corners %zu\n", t, mean[0],
-                stddev[0], kp.size());
+    std::printf("[ measured ] t=%.1f mean %.0f std %.0f FAST corners %zu\n", t, mean[0], stddev[0],
+                kp.size());
     EXPECT_GT(mean[0], 40);
     EXPECT_LT(mean[0], 210);
     EXPECT_GT(stddev[0], 15);

@@ -1,6 +1,5 @@
 #include "gvio/sim/simulator.hpp"
 
-#include <opencv2/imgcodecs.hpp>
 #include <atomic>
 #include <chrono>
 #include <cstdio>
@@ -8,6 +7,7 @@
 #include <fstream>
 #include <iomanip>
 #include <mutex>
+#include <opencv2/imgcodecs.hpp>
 #include <sstream>
 #include <stdexcept>
 #include <thread>
@@ -96,22 +96,87 @@ void writeReadme(const fs::path& dir, const SimOptions& o, const World& world,
     << "| world | " << world.description << " |\n"
     << "| motion | "
     << (o.trajectory_file.empty() ? toString(o.motion) : "recorded: " + o.trajectory_file)
-    << " (mean speed " << st.mean_speed << " m/s, max " << st.max_speed
-    << " m/s, max angular rate " << st.max_angular_rate << " rad/s, length " << st.length
-    << " m) |\n"
+    << " (mean speed " << st.mean_speed << " m/s, max " << st.max_speed << " m/s, max angular rate "
+    << st.max_angular_rate << " rad/s, length " << st.length << " m) |\n"
     << "| standstill | " << (o.trajectory_file.empty() ? o.standstill_s : 0.0) << " s |\n"
     << "| duration | " << o.duration_s << " s, " << frames << " stereo frames at "
     << o.camera_rate_hz << " Hz, " << imu << " IMU samples at " << o.imu_rate_hz << " Hz |\n"
-    << "| IMU | " << (o.imu_from.empty() ? "synthesized from the trajectory" : "real, from " + o.imu_from)
+    << "| IMU | "
+    << (o.imu_from.empty() ? "synthesized from the trajectory" : "real, from " + o.imu_from)
     << (o.noise_free ? ", noise-free" : ", ADIS16448 noise densities (imu0/sensor.yaml)") << " |\n"
-    << "| images | " << (o.noise_free ? "noise-free" : "shot + read noise") << ", "
-    << o.supersample << "x" << o.supersample << " supersampling |\n"
+    << "| images | " << (o.noise_free ? "noise-free" : "shot + read noise") << ", " << o.supersample
+    << "x" << o.supersample << " supersampling |\n"
     << "| degradations | " << toString(o.degradations) << " |\n"
     << "| calibration | EuRoC MAV rig (cam0/cam1/imu0 sensor.yaml), baseline "
     << rig.stereo.baseline() << " m |\n"
     << "| truth | " << (o.truth ? "mav0/truth/depth/<ns>.bin (cam0 z, GVD1 format)" : "no")
     << " |\n\nGround truth: mav0/state_groundtruth_estimate0/data.csv (body = IMU frame, "
        "gravity -9.81 m/s^2 along world z).\n";
+}
+
+// Everything one frame needs (shared, read-only, by the worker threads).
+struct FrameContext {
+  const SimOptions& o;
+  const SplineTrajectory& traj;
+  const DegradationModel& deg;
+  const Renderer& renderer;
+  const RigCalibration& rig;
+  fs::path mav0;
+  TimeNs t0, frame_step;
+  bool masks;
+};
+
+// Renders, degrades and writes stereo frame k (and its truth). Throws on write errors.
+void writeFrame(const FrameContext& x, int k) {
+  const SimOptions& o = x.o;
+  const auto& traj = x.traj;
+  const auto& deg = x.deg;
+  const auto& renderer = x.renderer;
+  const auto& rig = x.rig;
+  const fs::path& mav0 = x.mav0;
+  const TimeNs t0 = x.t0, frame_step = x.frame_step;
+  const bool masks = x.masks;
+  const int w = rig.stereo.camera(0).width(), h = rig.stereo.camera(0).height();
+  const std::vector<int> png = {cv::IMWRITE_PNG_COMPRESSION, o.png_compression};
+  cv::Mat rad, acc, depth, img;
+  const TimeNs t_ns = t0 + k * frame_step;
+  const double t = traj.toSec(t_ns);
+  const std::string name = std::to_string(t_ns);
+  FrameScene scene;
+  scene.texture_contrast = deg.textureContrast(t);
+  for (int c = 0; c < 2; ++c) {
+    const std::vector<double> offsets = deg.exposureOffsets(t);
+    acc = cv::Mat::zeros(h, w, CV_32F);
+    for (double dt : offsets) {  // motion blur: average over the exposure
+      const std::vector<Box> bodies = deg.dynamicBodies(t + dt);
+      scene.dynamic = &bodies;
+      const bool want_depth = c == 0 && o.truth && dt == offsets[offsets.size() / 2];
+      renderer.render(c, traj.pose(t + dt) * rig.stereo.T_b_c(c), scene, &rad,
+                      want_depth ? &depth : nullptr);
+      acc += rad;
+    }
+    acc /= static_cast<double>(offsets.size());
+    deg.finishImage(c, k, t, acc, &img);
+    const fs::path p = mav0 / ("cam" + std::to_string(c)) / "data" / (name + ".png");
+    if (!cv::imwrite(p.string(), img, png)) throw std::runtime_error(p.string() + ": write failed");
+  }
+  if (o.truth) {
+    if (deg.exposureOffsets(t).size() % 2 == 0) {  // no sub-render exactly at t
+      FrameScene s0 = scene;
+      const std::vector<Box> bodies = deg.dynamicBodies(t);
+      s0.dynamic = &bodies;
+      renderer.render(0, traj.pose(t) * rig.stereo.T_b_c(0), s0, &rad, &depth);
+    }
+    writeDepthImage((mav0 / "truth" / "depth" / (name + ".bin")).string(), depth);
+    if (masks) {
+      // Pixels whose depth changes when the moving bodies are removed.
+      cv::Mat still_rad, still_depth;
+      renderer.render(0, traj.pose(t) * rig.stereo.T_b_c(0), FrameScene{}, &still_rad,
+                      &still_depth);
+      cv::Mat mask = cv::abs(still_depth - depth) > 1e-4f;
+      cv::imwrite((mav0 / "truth" / "dynamic" / (name + ".png")).string(), mask, png);
+    }
+  }
 }
 
 }  // namespace
@@ -132,8 +197,8 @@ SimSummary simulate(const SimOptions& o) {
     duration = std::min(o.duration_s, traj.endSec() - 0.05);
     if (duration <= 0.1) throw std::runtime_error(o.trajectory_file + ": trajectory too short");
   } else {
-    traj = makeTrajectory(o.motion, o.seed, duration, sceneFlightBox(o.scene, o.seed),
-                          o.standstill_s);
+    traj =
+        makeTrajectory(o.motion, o.seed, duration, sceneFlightBox(o.scene, o.seed), o.standstill_s);
     traj.setOrigin(o.start_ns);
   }
   std::vector<Vec3> path;
@@ -181,49 +246,11 @@ SimSummary simulate(const SimOptions& o) {
   std::atomic<int> next{0};
   std::mutex err_mu;
   std::string error;
-  const std::vector<int> png = {cv::IMWRITE_PNG_COMPRESSION, o.png_compression};
+  const FrameContext ctx{o, traj, deg, renderer, rig, mav0, t0, frame_step, masks};
   auto worker = [&] {
-    cv::Mat rad, acc, depth, img;
     for (int k = next++; k < n_frames; k = next++) {
       try {
-        const TimeNs t_ns = t0 + k * frame_step;
-        const double t = traj.toSec(t_ns);
-        const std::string name = std::to_string(t_ns);
-        FrameScene scene;
-        scene.texture_contrast = deg.textureContrast(t);
-        for (int c = 0; c < 2; ++c) {
-          const std::vector<double> offsets = deg.exposureOffsets(t);
-          acc = cv::Mat::zeros(h, w, CV_32F);
-          for (double dt : offsets) {  // motion blur: average over the exposure
-            const std::vector<Box> bodies = deg.dynamicBodies(t + dt);
-            scene.dynamic = &bodies;
-            const bool want_depth = c == 0 && o.truth && dt == offsets[offsets.size() / 2];
-            renderer.render(c, traj.pose(t + dt) * rig.stereo.T_b_c(c), scene, &rad,
-                            want_depth ? &depth : nullptr);
-            acc += rad;
-          }
-          acc /= static_cast<double>(offsets.size());
-          deg.finishImage(c, k, t, acc, &img);
-          const fs::path p = mav0 / ("cam" + std::to_string(c)) / "data" / (name + ".png");
-          if (!cv::imwrite(p.string(), img, png)) throw std::runtime_error(p.string() + ": write failed");
-        }
-        if (o.truth) {
-          if (deg.exposureOffsets(t).size() % 2 == 0) {  // no sub-render exactly at t
-            FrameScene s0 = scene;
-            const std::vector<Box> bodies = deg.dynamicBodies(t);
-            s0.dynamic = &bodies;
-            renderer.render(0, traj.pose(t) * rig.stereo.T_b_c(0), s0, &rad, &depth);
-          }
-          writeDepthImage((mav0 / "truth" / "depth" / (name + ".bin")).string(), depth);
-          if (masks) {
-            // Pixels whose depth changes when the moving bodies are removed.
-            cv::Mat still_rad, still_depth;
-            renderer.render(0, traj.pose(t) * rig.stereo.T_b_c(0), FrameScene{}, &still_rad,
-                            &still_depth);
-            cv::Mat mask = cv::abs(still_depth - depth) > 1e-4f;
-            cv::imwrite((mav0 / "truth" / "dynamic" / (name + ".png")).string(), mask, png);
-          }
-        }
+        writeFrame(ctx, k);
       } catch (const std::exception& e) {
         std::lock_guard<std::mutex> lock(err_mu);
         if (error.empty()) error = e.what();

@@ -131,10 +131,12 @@ TEST(Simulate, TrueStereoMatchesSatisfyTheEpipolarConstraintAndLookAlike) {
       ++n;
       // Same surface point: the two noise-free images agree there (up to view-dependent
       // sampling), unless the point is occluded in the right view.
-      const int xr = static_cast<int>(std::lround(uv_r.x())), yr = static_cast<int>(std::lround(uv_r.y()));
+      const int xr = static_cast<int>(std::lround(uv_r.x())),
+                yr = static_cast<int>(std::lround(uv_r.y()));
       if (xr < 2 || yr < 2 || xr > 749 || yr > 477) continue;
       const double diff = cv::norm(left(cv::Rect(x - 2, y - 2, 5, 5)),
-                                   right(cv::Rect(xr - 2, yr - 2, 5, 5)), cv::NORM_L1) / 25.0;
+                                   right(cv::Rect(xr - 2, yr - 2, 5, 5)), cv::NORM_L1) /
+                          25.0;
       similar += diff < 12.0;
     }
   }
@@ -149,7 +151,8 @@ TEST(Simulate, TrueTemporalMatchesFollowTheGroundTruthMotion) {
   const CleanRun& run = cleanRun();
   const fs::path mav0 = run.dir / "mav0";
   const auto names = frameNames(mav0);
-  const auto gt = readEurocGroundTruth((mav0 / "state_groundtruth_estimate0" / "data.csv").string());
+  const auto gt =
+      readEurocGroundTruth((mav0 / "state_groundtruth_estimate0" / "data.csv").string());
   auto pose = [&](const std::string& name) {
     const TimeNs t = std::stoll(name);
     for (const auto& g : gt)
@@ -169,12 +172,14 @@ TEST(Simulate, TrueTemporalMatchesFollowTheGroundTruthMotion) {
     for (int x = 20; x < 732; x += 37) {
       Vec2 uv_b;
       if (!trueTemporalMatch(da, Vec2(x, y), pose(a), pose(b), cam, &uv_b, &db)) continue;
-      const int xb = static_cast<int>(std::lround(uv_b.x())), yb = static_cast<int>(std::lround(uv_b.y()));
+      const int xb = static_cast<int>(std::lround(uv_b.x())),
+                yb = static_cast<int>(std::lround(uv_b.y()));
       if (xb < 2 || yb < 2 || xb > 749 || yb > 477) continue;
       ++n;
       moved += (uv_b - Vec2(x, y)).norm();
       const double diff = cv::norm(ia(cv::Rect(x - 2, y - 2, 5, 5)),
-                                   ib(cv::Rect(xb - 2, yb - 2, 5, 5)), cv::NORM_L1) / 25.0;
+                                   ib(cv::Rect(xb - 2, yb - 2, 5, 5)), cv::NORM_L1) /
+                          25.0;
       similar += diff < 12.0;
     }
   }

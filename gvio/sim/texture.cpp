@@ -1,7 +1,7 @@
 #include "gvio/sim/texture.hpp"
 
-#include <opencv2/imgproc.hpp>
 #include <cmath>
+#include <opencv2/imgproc.hpp>
 #include <stdexcept>
 
 #include "gvio/sim/rng.hpp"
@@ -64,8 +64,8 @@ void addSpeckles(Canvas* c, double per_m2, double size_lo, double size_hi, Rng* 
 void checkerBlock(Canvas* c, double u0, double v0, double u1, double v1, double cell, Rng* rng) {
   for (double v = v0; v < v1 - 1e-9; v += cell) {
     for (double u = u0; u < u1 - 1e-9; u += cell) {
-      const bool dark = (static_cast<int>((u - u0) / cell + 0.5) +
-                         static_cast<int>((v - v0) / cell + 0.5)) % 2;
+      const bool dark =
+          (static_cast<int>((u - u0) / cell + 0.5) + static_cast<int>((v - v0) / cell + 0.5)) % 2;
       c->rect(u, v, std::min(u + cell, u1), std::min(v + cell, v1),
               dark ? rng->uniform(0.08, 0.25) : rng->uniform(0.75, 0.95));
     }
@@ -106,9 +106,13 @@ void poster(Canvas* c, double u0, double v0, double w, double h, Rng* rng) {
   c->rect(u0 - 0.02, v0 - 0.02, u0 + w + 0.02, v0 + h + 0.02, rng->uniform(0.05, 0.2));
   c->rect(u0, v0, u0 + w, v0 + h, rng->uniform(0.6, 0.95));
   switch (rng->uniformInt(0, 3)) {
-    case 0: checkerBlock(c, u0, v0, u0 + w, v0 + h, rng->uniform(0.04, 0.12), rng); break;
-    case 1: textBlock(c, u0 + 0.03, v0, u0 + w - 0.03, v0 + h, rng->uniform(0.03, 0.08),
-                      rng->uniform(0.0, 0.25), rng); break;
+    case 0:
+      checkerBlock(c, u0, v0, u0 + w, v0 + h, rng->uniform(0.04, 0.12), rng);
+      break;
+    case 1:
+      textBlock(c, u0 + 0.03, v0, u0 + w - 0.03, v0 + h, rng->uniform(0.03, 0.08),
+                rng->uniform(0.0, 0.25), rng);
+      break;
     case 2:
       for (int i = 0; i < 12; ++i) {
         const cv::Point p = c->px(u0 + rng->uniform(0.1, 0.9) * w, v0 + rng->uniform(0.1, 0.9) * h);
@@ -155,7 +159,9 @@ void fill(Canvas* c, TextureKind kind, Rng* rng) {
       addNoise(c, 0.04, 0.08, rng);
       addSpeckles(c, 3.0, 0.02, 0.08, rng);
       break;
-    case TextureKind::kBricks: bricks(c, rng); break;
+    case TextureKind::kBricks:
+      bricks(c, rng);
+      break;
     case TextureKind::kChecker:
       checkerBlock(c, 0, 0, c->width(), c->height(), rng->uniform(0.08, 0.3), rng);
       addNoise(c, 0.03, 0.02, rng);
@@ -181,7 +187,9 @@ void fill(Canvas* c, TextureKind kind, Rng* rng) {
       addNoise(c, std::max(c->width(), c->height()), 0.03, rng);
       addNoise(c, 0.01, 0.004, rng);
       break;
-    case TextureKind::kFacade: facade(c, rng); break;
+    case TextureKind::kFacade:
+      facade(c, rng);
+      break;
     case TextureKind::kTiles: {
       const double tile = rng->uniform(0.3, 0.6);
       c->img.setTo(0.3);

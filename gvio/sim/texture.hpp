@@ -2,11 +2,11 @@
 // Procedural surface textures: mip-mapped, power-of-two, 8-bit albedo images in metric
 // surface coordinates. Patterns are rich in corners at several scales (value noise, bricks,
 // checkers, posters, text-like marks) with honestly plain areas where a surface is plain.
-#include <opencv2/core.hpp>
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <opencv2/core.hpp>
 #include <string>
 #include <vector>
 
@@ -59,7 +59,7 @@ inline void Texture::finalize() {
   for (int l = 0; l < n_levels_; ++l) {
     const float scale = 1.0f / static_cast<float>(1 << l);
     fast_[l] = {levels[l].ptr<uint8_t>(0), levels[l].step[0], levels[l].cols - 1,
-                levels[l].rows - 1, scale / texel_u, scale / texel_v};
+                levels[l].rows - 1,        scale / texel_u,   scale / texel_v};
   }
   inv_texel_ = 1.0f / std::max(texel_u, texel_v);
 }

@@ -103,9 +103,12 @@ MotionPreset parseMotionPreset(const std::string& name) {
 
 std::string toString(MotionPreset preset) {
   switch (preset) {
-    case MotionPreset::kSlow: return "slow";
-    case MotionPreset::kMedium: return "medium";
-    case MotionPreset::kFast: return "fast";
+    case MotionPreset::kSlow:
+      return "slow";
+    case MotionPreset::kMedium:
+      return "medium";
+    case MotionPreset::kFast:
+      return "fast";
   }
   return "medium";
 }
@@ -113,9 +116,12 @@ std::string toString(MotionPreset preset) {
 MotionTargets motionTargets(MotionPreset preset) {
   // EuRoC easy / medium / difficult (Burri et al. 2016, table of sequence statistics).
   switch (preset) {
-    case MotionPreset::kSlow: return {0.4, 0.5};
-    case MotionPreset::kMedium: return {0.8, 1.0};
-    case MotionPreset::kFast: return {1.3, 1.6};
+    case MotionPreset::kSlow:
+      return {0.4, 0.5};
+    case MotionPreset::kMedium:
+      return {0.8, 1.0};
+    case MotionPreset::kFast:
+      return {1.3, 1.6};
   }
   return {0.8, 1.0};
 }
@@ -146,10 +152,10 @@ Mat3 droneAttitude(double yaw, double pitch, double roll) {
   // b_x = d_z, b_y = -d_y, b_z = d_x.
   Mat3 R_d_b;
   R_d_b << 0, 0, 1, 0, -1, 0, 1, 0, 0;
-  const Mat3 R_w_d = (Eigen::AngleAxisd(yaw, Vec3::UnitZ()) *
-                      Eigen::AngleAxisd(pitch, Vec3::UnitY()) *
-                      Eigen::AngleAxisd(roll, Vec3::UnitX()))
-                         .toRotationMatrix();
+  const Mat3 R_w_d =
+      (Eigen::AngleAxisd(yaw, Vec3::UnitZ()) * Eigen::AngleAxisd(pitch, Vec3::UnitY()) *
+       Eigen::AngleAxisd(roll, Vec3::UnitX()))
+          .toRotationMatrix();
   return R_w_d * R_d_b;
 }
 
@@ -158,8 +164,8 @@ namespace {
 // Random walk of control points with persistent direction, kept inside the box.
 std::vector<Vec3> randomWaypoints(Rng* rng, const Aabb& box, int n, double step) {
   std::vector<Vec3> pts;
-  Vec3 p = box.center() + 0.25 * box.size().cwiseProduct(
-                                     Vec3(rng->uniform(-1, 1), rng->uniform(-1, 1), 0.0));
+  Vec3 p = box.center() +
+           0.25 * box.size().cwiseProduct(Vec3(rng->uniform(-1, 1), rng->uniform(-1, 1), 0.0));
   Vec3 dir(rng->normal(), rng->normal(), 0.0);
   dir.normalize();
   pts.push_back(p);

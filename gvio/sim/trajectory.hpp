@@ -28,10 +28,10 @@ struct Aabb {
 // Everything the trajectory knows at one instant. Body = IMU frame (EuRoC).
 struct KinematicState {
   SE3 T_w_b;
-  Vec3 v_w = Vec3::Zero();        // velocity of the body origin in world
-  Vec3 a_w = Vec3::Zero();        // its acceleration in world (gravity not included)
-  Vec3 omega_b = Vec3::Zero();    // angular velocity in body: R^T dR/dt = hat(omega_b)
-  Vec3 alpha_b = Vec3::Zero();    // d(omega_b)/dt
+  Vec3 v_w = Vec3::Zero();      // velocity of the body origin in world
+  Vec3 a_w = Vec3::Zero();      // its acceleration in world (gravity not included)
+  Vec3 omega_b = Vec3::Zero();  // angular velocity in body: R^T dR/dt = hat(omega_b)
+  Vec3 alpha_b = Vec3::Zero();  // d(omega_b)/dt
 };
 
 class SplineTrajectory {
@@ -72,13 +72,13 @@ MotionPreset parseMotionPreset(const std::string& name);  // "slow" | "medium" |
 std::string toString(MotionPreset preset);
 
 struct MotionTargets {
-  double mean_speed = 0.8;       // m/s over the moving part
+  double mean_speed = 0.8;        // m/s over the moving part
   double max_angular_rate = 1.0;  // rad/s (peak |omega|)
 };
 MotionTargets motionTargets(MotionPreset preset);
 
 struct TrajectoryStats {
-  double mean_speed = 0.0;        // m/s, after the standstill
+  double mean_speed = 0.0;  // m/s, after the standstill
   double max_speed = 0.0;
   double max_angular_rate = 0.0;  // rad/s
   double max_accel = 0.0;         // m/s^2, without gravity

@@ -56,8 +56,8 @@ bool depthAt(const cv::Mat& depth, const Vec2& uv, double* z) {
     hi = std::max(hi, v);
   }
   if (hi > 1.02 * lo) return false;
-  const double inv = (1 - ax) * (1 - ay) / d[0] + ax * (1 - ay) / d[1] + (1 - ax) * ay / d[2] +
-                     ax * ay / d[3];
+  const double inv =
+      (1 - ax) * (1 - ay) / d[0] + ax * (1 - ay) / d[1] + (1 - ax) * ay / d[2] + ax * ay / d[3];
   *z = 1.0 / inv;
   return true;
 }

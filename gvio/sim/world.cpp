@@ -45,8 +45,8 @@ struct Builder {
     const Vec3 s = (b->hi - b->lo).cast<double>();
     for (int f = 0; f < 6; ++f) {
       const auto [fw, fh] = faceSize(s, f);
-      b->texture[f] = texture(kinds[rng.uniformInt(0, static_cast<int>(kinds.size()) - 1)],
-                              fw, fh, texel_m);
+      b->texture[f] =
+          texture(kinds[rng.uniformInt(0, static_cast<int>(kinds.size()) - 1)], fw, fh, texel_m);
     }
   }
 };
@@ -113,8 +113,8 @@ StreetLayout streetLayout(uint64_t seed, const std::vector<Vec3>& path, bool fit
   StreetLayout L;
   if (fit && !path.empty()) {
     L.flight = boundsOf(path);
-    L.width = std::max(14.0, 2.0 * std::max(std::abs(L.flight.lo.y()),
-                                            std::abs(L.flight.hi.y())) + 7.0);
+    L.width =
+        std::max(14.0, 2.0 * std::max(std::abs(L.flight.lo.y()), std::abs(L.flight.hi.y())) + 7.0);
     L.x0 = L.flight.lo.x() - 40.0;
     L.x1 = L.flight.hi.x() + 40.0;
     L.ground_z = std::min(0.0, L.flight.lo.z() - 1.0);
@@ -125,7 +125,8 @@ StreetLayout streetLayout(uint64_t seed, const std::vector<Vec3>& path, bool fit
   L.x0 = -len / 2;
   L.x1 = len / 2;
   L.ground_z = 0.0;
-  L.flight = Aabb{Vec3(L.x0 + 15, -L.width / 2 + 3.5, 1.2), Vec3(L.x1 - 15, L.width / 2 - 3.5, 4.5)};
+  L.flight =
+      Aabb{Vec3(L.x0 + 15, -L.width / 2 + 3.5, 1.2), Vec3(L.x1 - 15, L.width / 2 - 3.5, 4.5)};
   return L;
 }
 
@@ -157,8 +158,7 @@ void buildRoom(World* w, uint64_t seed, const std::vector<Vec3>& path, const Wor
   auto place_box = [&](Vec3 size, bool near_wall) {
     for (int attempt = 0; attempt < 60; ++attempt) {
       Vec3 lo(place.uniform(L.room.lo.x() + 0.05, L.room.hi.x() - size.x() - 0.05),
-              place.uniform(L.room.lo.y() + 0.05, L.room.hi.y() - size.y() - 0.05),
-              L.room.lo.z());
+              place.uniform(L.room.lo.y() + 0.05, L.room.hi.y() - size.y() - 0.05), L.room.lo.z());
       if (near_wall) {  // push against one of the walls
         const int side = place.uniformInt(0, 3);
         if (side == 0) lo.x() = L.room.lo.x() + place.uniform(0.05, 0.6);
@@ -213,10 +213,11 @@ void buildStreet(World* w, uint64_t seed, const std::vector<Vec3>& path, const W
   for (int side = -1; side <= 1; side += 2) {
     // Kerb and pavement: 3 m wide, 15 cm high.
     const double y_in = side * (hw - 3.0), y_out = side * hw;
-    add(Vec3(L.x0 - 20, std::min(y_in, y_out), gz), Vec3(L.x1 + 20, std::max(y_in, y_out), gz + 0.15),
-        {TextureKind::kTiles}, 2.0 * o.texel_m);
+    add(Vec3(L.x0 - 20, std::min(y_in, y_out), gz),
+        Vec3(L.x1 + 20, std::max(y_in, y_out), gz + 0.15), {TextureKind::kTiles}, 2.0 * o.texel_m);
     for (double x = L.x0 - 20; x < L.x1 + 20;) {  // buildings
-      const double bw = place.uniform(6, 20), bh = place.uniform(8, 25), set = place.uniform(0, 1.2);
+      const double bw = place.uniform(6, 20), bh = place.uniform(8, 25),
+                   set = place.uniform(0, 1.2);
       const double y0 = side * (hw + set), y1 = side * (hw + set + 12.0);
       Box& house = add(Vec3(x, std::min(y0, y1), gz), Vec3(x + bw, std::max(y0, y1), gz + bh),
                        {TextureKind::kNoise, TextureKind::kPlain}, 5.0 * o.texel_m);
@@ -309,11 +310,10 @@ void World::finalize() {
     int axis = 0;
     (n.hi - n.lo).maxCoeff(&axis);
     auto mid = box_order.begin() + first + count / 2;
-    std::nth_element(box_order.begin() + first, mid, box_order.begin() + first + count,
-                     [&](int a, int b) {
-                       return boxes[a].lo[axis] + boxes[a].hi[axis] <
-                              boxes[b].lo[axis] + boxes[b].hi[axis];
-                     });
+    std::nth_element(
+        box_order.begin() + first, mid, box_order.begin() + first + count, [&](int a, int b) {
+          return boxes[a].lo[axis] + boxes[a].hi[axis] < boxes[b].lo[axis] + boxes[b].hi[axis];
+        });
     const int l = build(first, count / 2);
     const int r = build(first + count / 2, count - count / 2);
     nodes[id].left = l;
@@ -326,8 +326,7 @@ void World::finalize() {
 namespace {
 
 // Which face of box b the ray enters, and the surface coordinates there.
-void boxFaceHit(const Box& b, const V3f& o, const V3f& d, const V3f& inv_d, float t,
-                RayHit* hit) {
+void boxFaceHit(const Box& b, const V3f& o, const V3f& d, const V3f& inv_d, float t, RayHit* hit) {
   int axis = 0;
   float best = -1e30f;
   for (int a = 0; a < 3; ++a) {

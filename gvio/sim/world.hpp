@@ -24,8 +24,8 @@ struct Box {
 };
 
 struct RayHit {
-  float t = 0.0f;     // distance along the unit ray
-  int surface = -1;   // -1: nothing (sky); else texture index
+  float t = 0.0f;    // distance along the unit ray
+  int surface = -1;  // -1: nothing (sky); else texture index
   float shade = 1.0f;
   float u = 0.0f, v = 0.0f;  // surface coordinates (m)
   float cos_incidence = 1.0f;
@@ -37,7 +37,7 @@ struct World {
   std::vector<Texture> textures;
   std::vector<Box> boxes;  // solid objects
   bool has_room = false;
-  Box room;                // seen from inside (faces shade/texture as for boxes)
+  Box room;  // seen from inside (faces shade/texture as for boxes)
   bool has_ground = false;
   float ground_z = 0.0f;
   int ground_texture = 0;
@@ -64,13 +64,12 @@ struct World {
                    const std::vector<Box>* extra = nullptr) const;
   // Same against the room, the ground and only the `n` listed boxes (the renderer's per-tile
   // candidates). o, d: 3 floats each.
-  RayHit intersectCandidates(const float* o, const float* d, const Box* const* boxes,
-                             int n) const;
+  RayHit intersectCandidates(const float* o, const float* d, const Box* const* boxes, int n) const;
 };
 
 struct WorldOptions {
-  double texel_m = 0.01;    // texture resolution of surfaces seen from near
-  double clearance = 0.9;   // objects keep this horizontal distance from `keep_clear` points
+  double texel_m = 0.01;   // texture resolution of surfaces seen from near
+  double clearance = 0.9;  // objects keep this horizontal distance from `keep_clear` points
   // false: the layout (room size, street width) is drawn from the seed and `keep_clear` only
   // moves objects off the path; true: the layout is fitted around keep_clear's bounding box
   // with a margin (rendering along a recorded trajectory).
