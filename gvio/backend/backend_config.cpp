@@ -26,7 +26,7 @@ void bindBackendConfig(ConfigSchema& s, BackendConfig* c) {
   s.add(p + "outlier.chi2", &c->outlier_chi2,
         "chi-square threshold (2 dof) on the whitened residual; 5.991 = 95%");
   s.add(p + "solver.max_iterations", &c->max_iterations, "Levenberg-Marquardt iterations");
-  s.add(p + "solver.max_time_s", &c->max_solver_time_s, "wall time limit of one solve (s)");
+  s.add(p + "solver.max_time_s", &c->max_solver_time_s, "wall-time safety limit of one solve (s); max_iterations is the normal bound");
   s.addChoice(p + "solver.linear_solver", &c->linear_solver, {"dense_schur", "sparse_schur"},
               "Schur-complement linear solver (landmarks eliminated first)");
   s.add(p + "solver.num_threads", &c->num_threads, "Ceres threads");

@@ -25,7 +25,9 @@ struct BackendConfig {
   double outlier_chi2 = 5.991;         // 2 dof, 95%
   // Solver.
   int max_iterations = 8;
-  double max_solver_time_s = 0.05;
+  // A safety net only: the solve is normally bounded by max_iterations. A tight wall-clock
+  // limit makes results depend on machine load (0.05 s cost 4x in ATE on a loaded machine).
+  double max_solver_time_s = 0.3;
   std::string linear_solver = "dense_schur";
   int num_threads = 1;
   std::string dense_backend = "eigen";  // dense factorization of the reduced camera system

@@ -34,9 +34,11 @@ std::string ensureSequence(const std::string& name, sim::SimOptions o) {
   return target.string();
 }
 
+// Tests bound the solver by iterations only, so results do not depend on machine load.
 SystemConfig testConfig() {
   SystemConfig cfg;
   cfg.pipeline.progress = false;
+  cfg.backend.max_solver_time_s = 1e3;
   return cfg;
 }
 
@@ -74,10 +76,8 @@ TEST(Pipeline, SequentialAndThreadedAgree) {
   o.seed = 5;
   o.duration_s = 6.0;
   const std::string ds = ensureSequence("room_clean_6s_seed5", o);
-  // No wall-clock limit on the solver: with one, results depend on the machine's load.
   SystemConfig seq = testConfig();
   seq.pipeline.threaded = false;
-  seq.backend.max_solver_time_s = 1e3;
   SystemConfig thr = seq;
   thr.pipeline.threaded = true;
   const RunResult a = runOn(ds, seq), b = runOn(ds, thr);
