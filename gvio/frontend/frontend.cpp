@@ -1,5 +1,6 @@
 #include "gvio/frontend/frontend.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -86,8 +87,12 @@ FrameObservations Frontend::process(const StereoFrame& frame, const std::optiona
   debug_ = FrameDebug();
   {
     ScopedTimer t(&timers_, "frontend.pyramid");
-    pyr_l_ = buildPyramid(frame.left, cfg_.klt);
-    pyr_r_ = buildPyramid(frame.right, cfg_.klt);
+    // Enough levels for the temporal tracker and for a KLT stereo matcher (the levels above
+    // cfg.klt.pyr_levels are tiny, and unused by the temporal tracker).
+    const int levels = std::max(cfg_.klt.pyr_levels,
+                                matcher_->name() == "klt" ? cfg_.stereo.klt_pyr_levels : 0);
+    pyr_l_ = buildPyramid(frame.left, cfg_.klt, levels);
+    pyr_r_ = buildPyramid(frame.right, cfg_.klt, levels);
     // Pyramids count toward the temporal stage (they serve it first) in the per-frame stats.
     st.temporal_ms += t.stop();
   }

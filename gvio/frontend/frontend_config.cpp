@@ -49,6 +49,8 @@ void bindFrontendConfig(ConfigSchema& s, FrontendConfig* c, const std::string& p
         "also stereo-match features whose right track was lost");
   s.add(p + "stereo.max_rematch_tries", &st.max_rematch_tries,
         "a feature whose stereo match failed this many frames in a row is not retried");
+  s.add(p + "stereo.klt_pyr_levels", &st.klt_pyr_levels,
+        "pyramid levels of the KLT stereo matcher (large disparities need more)");
   s.add(p + "stereo.klt_init_depth_m", &st.klt_init_depth_m,
         "KLT stereo initial guess: left ray at this depth projected right (0 = same pixel)");
 

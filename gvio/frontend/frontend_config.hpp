@@ -57,6 +57,9 @@ struct StereoConfig {
   bool rematch_lost_right = true;    // also match features whose right track was lost
   int max_rematch_tries = 3;         // consecutive failed stereo matches before giving up
   double klt_init_depth_m = 4.0;     // KLT initial guess: the left ray at this depth (0 = same uv)
+  // Pyramid levels of the KLT stereo matcher: stereo disparities of near points (50-150 px
+  // on EuRoC at 0.3-1 m) exceed the temporal tracker's capture range.
+  int klt_pyr_levels = 3;
 };
 
 struct TemporalConfig {

@@ -9,7 +9,7 @@
 
 namespace gvio {
 
-Pyramid buildPyramid(const cv::Mat& img, const KltConfig& cfg) {
+Pyramid buildPyramid(const cv::Mat& img, const KltConfig& cfg, int levels) {
   if (img.empty() || img.type() != CV_8UC1)
     throw std::invalid_argument("buildPyramid: expected a non-empty CV_8UC1 image");
   Pyramid pyr;
@@ -21,13 +21,16 @@ Pyramid buildPyramid(const cv::Mat& img, const KltConfig& cfg) {
     const double a = 48.0 / std::max(stddev[0], 1.0);
     img.convertTo(src, CV_8UC1, a, 128.0 - a * mean[0]);
   }
-  cv::buildOpticalFlowPyramid(src, pyr, cv::Size(cfg.win_px, cfg.win_px), cfg.pyr_levels,
+  cv::buildOpticalFlowPyramid(src, pyr, cv::Size(cfg.win_px, cfg.win_px),
+                              levels < 0 ? cfg.pyr_levels : levels,
                               /*withDerivatives=*/true);
   return pyr;
 }
 
 KltResult trackKlt(const Pyramid& from, const Pyramid& to, const std::vector<cv::Point2f>& pts,
-                   const std::vector<cv::Point2f>* init, const KltConfig& cfg, double border) {
+                   const std::vector<cv::Point2f>* init, const KltConfig& cfg, double border,
+                   int levels) {
+  const int L = levels < 0 ? cfg.pyr_levels : levels;
   KltResult r;
   const size_t n = pts.size();
   r.ok.assign(n, 0);
@@ -45,13 +48,12 @@ KltResult trackKlt(const Pyramid& from, const Pyramid& to, const std::vector<cv:
   }
   std::vector<uint8_t> st_fw, st_bw;
   std::vector<float> err;
-  cv::calcOpticalFlowPyrLK(from, to, pts, r.pts, st_fw, err, win, cfg.pyr_levels, term, flags,
-                           cfg.min_eig);
+  cv::calcOpticalFlowPyrLK(from, to, pts, r.pts, st_fw, err, win, L, term, flags, cfg.min_eig);
   // Backward pass from the result, starting at the original points: they are the answer
   // when the track is right, so one pyramid level above the base suffices (a wrong track
   // does not come back within fb_max_px either way) and costs half of a full pass.
   std::vector<cv::Point2f> back = pts;
-  cv::calcOpticalFlowPyrLK(to, from, r.pts, back, st_bw, err, win, std::min(1, cfg.pyr_levels),
+  cv::calcOpticalFlowPyrLK(to, from, r.pts, back, st_bw, err, win, std::min(1, L),
                            term, cv::OPTFLOW_USE_INITIAL_FLOW, cfg.min_eig);
   const cv::Mat& base = to[0];
   const double w = base.cols, h = base.rows;

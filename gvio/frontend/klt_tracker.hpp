@@ -12,8 +12,9 @@ namespace gvio {
 
 // An image pyramid with derivatives as cv::buildOpticalFlowPyramid makes it; reused across
 // the temporal tracker (as "current" then "previous") and the KLT stereo matcher.
+// `levels` < 0: cfg.pyr_levels.
 using Pyramid = std::vector<cv::Mat>;
-Pyramid buildPyramid(const cv::Mat& img, const KltConfig& cfg);
+Pyramid buildPyramid(const cv::Mat& img, const KltConfig& cfg, int levels = -1);
 
 struct KltResult {
   std::vector<cv::Point2f> pts;  // tracked positions in the target image
@@ -24,9 +25,10 @@ struct KltResult {
 // Tracks `pts` from `from` to `to`; `init` (optional, same size as pts) are initial guesses
 // in `to` (e.g. predictRotated). A point is ok when both directions converge, the
 // round trip returns within cfg.fb_max_px and the result lies `border` px inside the image.
+// `levels` < 0 uses cfg.pyr_levels; the pyramids must have at least that many levels.
 KltResult trackKlt(const Pyramid& from, const Pyramid& to, const std::vector<cv::Point2f>& pts,
                    const std::vector<cv::Point2f>* init, const KltConfig& cfg,
-                   double border = 1.0);
+                   double border = 1.0, int levels = -1);
 
 // Rotation-only prediction: uv_k = pi(R_ck_ckm1 * pi^-1(uv_km1)), the pixel a point at
 // infinity moves to under the camera rotation (the gyro prior). False if (un)projection fails.

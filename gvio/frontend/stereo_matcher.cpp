@@ -7,8 +7,8 @@
 namespace gvio {
 
 KltStereoMatcher::KltStereoMatcher(const KltConfig& cfg, const StereoCalibration& calib,
-                                   double init_depth_m)
-    : cfg_(cfg), calib_(calib), init_depth_m_(init_depth_m) {
+                                   double init_depth_m, int pyr_levels)
+    : cfg_(cfg), calib_(calib), init_depth_m_(init_depth_m), levels_(pyr_levels) {
   if (init_depth_m_ > 0.0 && !calib_.valid())
     throw std::invalid_argument("KltStereoMatcher: depth initial guess needs a calibration");
 }
@@ -19,10 +19,15 @@ StereoMatches KltStereoMatcher::match(const StereoImages& im, const std::vector<
   m.uv_right.assign(n, Vec2::Zero());
   m.valid.assign(n, 0);
   if (n == 0) return m;
-  const Pyramid lp = im.left_pyr ? Pyramid() : buildPyramid(im.left, cfg_);
-  const Pyramid rp = im.right_pyr ? Pyramid() : buildPyramid(im.right, cfg_);
-  const Pyramid& L = im.left_pyr ? *im.left_pyr : lp;
-  const Pyramid& R = im.right_pyr ? *im.right_pyr : rp;
+  // buildPyramid with derivatives stores 2 Mats per level (image, derivative).
+  auto enough = [&](const Pyramid* p) {
+    return p && static_cast<int>(p->size()) >= 2 * (levels_ + 1);
+  };
+  const bool reuse = enough(im.left_pyr) && enough(im.right_pyr);
+  const Pyramid lp = reuse ? Pyramid() : buildPyramid(im.left, cfg_, levels_);
+  const Pyramid rp = reuse ? Pyramid() : buildPyramid(im.right, cfg_, levels_);
+  const Pyramid& L = reuse ? *im.left_pyr : lp;
+  const Pyramid& R = reuse ? *im.right_pyr : rp;
   std::vector<cv::Point2f> pts(n), init(n);
   const SE3 T_c1_c0 = calib_.valid() ? calib_.T_c1_c0() : SE3();
   for (size_t i = 0; i < n; ++i) {
@@ -35,7 +40,7 @@ StereoMatches KltStereoMatcher::match(const StereoImages& im, const std::vector<
         calib_.camera(1).inImage(g))
       init[i] = cv::Point2f(static_cast<float>(g.x()), static_cast<float>(g.y()));
   }
-  const KltResult r = trackKlt(L, R, pts, &init, cfg_);
+  const KltResult r = trackKlt(L, R, pts, &init, cfg_, 1.0, levels_);
   for (size_t i = 0; i < n; ++i) {
     m.uv_right[i] = Vec2(r.pts[i].x, r.pts[i].y);
     m.valid[i] = r.ok[i];
@@ -56,7 +61,8 @@ std::unique_ptr<StereoMatcher> makeStereoMatcher(const std::string& name,
                                                  const StereoCalibration& calib,
                                                  const LearnedMatcherFactory& learned) {
   if (name == "klt")
-    return std::make_unique<KltStereoMatcher>(cfg.klt, calib, cfg.stereo.klt_init_depth_m);
+    return std::make_unique<KltStereoMatcher>(cfg.klt, calib, cfg.stereo.klt_init_depth_m,
+                                              cfg.stereo.klt_pyr_levels);
   if (name == "dense") return std::make_unique<DenseStereoMatcher>(cfg.dense);
   if (name == "searaft") {
     std::unique_ptr<StereoMatcher> m = learned ? learned(cfg, calib) : nullptr;

@@ -21,7 +21,8 @@ namespace gvio {
 struct StereoImages {
   cv::Mat left;   // CV_8UC1
   cv::Mat right;  // CV_8UC1
-  // Optional pyramids of the same images (buildPyramid), reused by KLT matchers.
+  // Optional pyramids of the same images (buildPyramid), reused by KLT matchers when they
+  // have enough levels.
   const Pyramid* left_pyr = nullptr;
   const Pyramid* right_pyr = nullptr;
 };
@@ -45,7 +46,10 @@ class StereoMatcher {
 // left ray at `init_depth_m` projected into the right camera (0: the same pixel).
 class KltStereoMatcher final : public StereoMatcher {
  public:
-  KltStereoMatcher(const KltConfig& cfg, const StereoCalibration& calib, double init_depth_m);
+  // pyr_levels: pyramid levels used for stereo (the given pyramids must have as many).
+  KltStereoMatcher(const KltConfig& cfg, const StereoCalibration& calib, double init_depth_m,
+                   int pyr_levels = 3);
+  int pyramidLevels() const { return levels_; }
   std::string name() const override { return "klt"; }
   StereoSource source() const override { return StereoSource::kKlt; }
   bool hasUncertainty() const override { return false; }
@@ -55,6 +59,7 @@ class KltStereoMatcher final : public StereoMatcher {
   KltConfig cfg_;
   StereoCalibration calib_;
   double init_depth_m_;
+  int levels_;
 };
 
 // DIS dense flow left->right, sampled at the features (eq. 4); uncertainty = left-right
