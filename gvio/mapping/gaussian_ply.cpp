@@ -1,0 +1,161 @@
+#include "gvio/mapping/gaussian_ply.hpp"
+
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <stdexcept>
+
+namespace gvio {
+namespace {
+
+static_assert(sizeof(float) == 4, "PLY floats are 32-bit");
+
+bool hostIsLittleEndian() {
+  const uint16_t one = 1;
+  uint8_t b;
+  std::memcpy(&b, &one, 1);
+  return b == 1;
+}
+
+std::vector<std::string> propertyNames() {
+  std::vector<std::string> n = {"x", "y", "z", "nx", "ny", "nz", "f_dc_0", "f_dc_1", "f_dc_2"};
+  for (int i = 0; i < kPlyRestCoeffs; ++i) n.push_back("f_rest_" + std::to_string(i));
+  for (const char* s : {"opacity", "scale_0", "scale_1", "scale_2", "rot_0", "rot_1", "rot_2",
+                        "rot_3"})
+    n.push_back(s);
+  return n;
+}
+
+int typeSize(const std::string& t) {
+  if (t == "float" || t == "float32" || t == "int" || t == "int32" || t == "uint" ||
+      t == "uint32")
+    return 4;
+  if (t == "double" || t == "float64") return 8;
+  if (t == "uchar" || t == "uint8" || t == "char" || t == "int8") return 1;
+  if (t == "short" || t == "int16" || t == "ushort" || t == "uint16") return 2;
+  return 0;
+}
+
+}  // namespace
+
+void writeGaussianPly(const std::string& path, const std::vector<Gaussian>& gaussians) {
+  if (!hostIsLittleEndian()) throw std::runtime_error(path + ": big-endian hosts not supported");
+  const std::vector<std::string> names = propertyNames();
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary);
+    if (!out) throw std::runtime_error(path + ": cannot open for writing");
+    out << "ply\nformat binary_little_endian 1.0\n";
+    out << "comment gvio uncertainty-aware Gaussian map (3DGS layout)\n";
+    out << "element vertex " << gaussians.size() << "\n";
+    for (const std::string& n : names) out << "property float " << n << "\n";
+    out << "end_header\n";
+    std::vector<float> row(names.size(), 0.f);
+    for (const Gaussian& g : gaussians) {
+      std::fill(row.begin(), row.end(), 0.f);
+      for (int i = 0; i < 3; ++i) row[i] = static_cast<float>(g.mean(i));
+      for (int i = 0; i < 3; ++i) row[6 + i] = g.f_dc[i];
+      size_t k = 9 + kPlyRestCoeffs;
+      row[k++] = static_cast<float>(logit(g.opacity));
+      for (int i = 0; i < 3; ++i) row[k++] = static_cast<float>(std::log(g.scale(i)));
+      const Quat q = g.rotation.normalized();
+      row[k++] = static_cast<float>(q.w());
+      row[k++] = static_cast<float>(q.x());
+      row[k++] = static_cast<float>(q.y());
+      row[k++] = static_cast<float>(q.z());
+      out.write(reinterpret_cast<const char*>(row.data()), row.size() * sizeof(float));
+    }
+    if (!out) throw std::runtime_error(path + ": write failed");
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) throw std::runtime_error(path + ": cannot rename from " + tmp + ": " + ec.message());
+}
+
+std::vector<Gaussian> readGaussianPly(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error(path + ": cannot open");
+  std::string line;
+  if (!std::getline(in, line) || line != "ply") throw std::runtime_error(path + ": not a PLY file");
+  size_t count = 0;
+  bool in_vertex = false, have_vertex = false, binary_le = false;
+  struct Prop {
+    size_t offset;
+    std::string type;
+  };
+  std::map<std::string, Prop> props;
+  size_t stride = 0;
+  while (std::getline(in, line)) {
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    std::istringstream ls(line);
+    std::string word;
+    ls >> word;
+    if (word == "end_header") break;
+    if (word == "format") {
+      std::string fmt;
+      ls >> fmt;
+      binary_le = fmt == "binary_little_endian";
+    } else if (word == "element") {
+      std::string name;
+      ls >> name;
+      if (have_vertex && !in_vertex) continue;
+      in_vertex = name == "vertex";
+      if (in_vertex) {
+        if (!(ls >> count)) throw std::runtime_error(path + ": bad vertex count: " + line);
+        have_vertex = true;
+      } else if (have_vertex) {
+        in_vertex = false;  // elements after the vertices are not read
+      } else {
+        throw std::runtime_error(path + ": element '" + name + "' before the vertices");
+      }
+    } else if (word == "property" && in_vertex) {
+      std::string type, name;
+      ls >> type >> name;
+      const int size = typeSize(type);
+      if (size == 0) throw std::runtime_error(path + ": unsupported vertex property: " + line);
+      props[name] = {stride, type};
+      stride += size;
+    }
+  }
+  if (!in) throw std::runtime_error(path + ": header without end_header");
+  if (!binary_le) throw std::runtime_error(path + ": only binary_little_endian PLY is supported");
+  if (!have_vertex) throw std::runtime_error(path + ": no vertex element");
+  for (const char* n : {"x", "y", "z", "f_dc_0", "f_dc_1", "f_dc_2", "opacity", "scale_0",
+                        "scale_1", "scale_2", "rot_0", "rot_1", "rot_2", "rot_3"}) {
+    auto it = props.find(n);
+    if (it == props.end()) throw std::runtime_error(path + ": missing vertex property '" + n + "'");
+    if (it->second.type != "float" && it->second.type != "float32")
+      throw std::runtime_error(path + ": vertex property '" + std::string(n) + "' is not float");
+  }
+  std::vector<char> buf(stride);
+  auto get = [&](const char* n) {
+    float v;
+    std::memcpy(&v, buf.data() + props.at(n).offset, 4);
+    return static_cast<double>(v);
+  };
+  std::vector<Gaussian> out;
+  out.reserve(count);
+  for (size_t i = 0; i < count; ++i) {
+    if (!in.read(buf.data(), stride))
+      throw std::runtime_error(path + ": truncated: " + std::to_string(i) + " of " +
+                               std::to_string(count) + " vertices");
+    Gaussian g;
+    g.mean = Vec3(get("x"), get("y"), get("z"));
+    g.f_dc = {static_cast<float>(get("f_dc_0")), static_cast<float>(get("f_dc_1")),
+              static_cast<float>(get("f_dc_2"))};
+    g.opacity = sigmoid(get("opacity"));
+    g.scale = Vec3(std::exp(get("scale_0")), std::exp(get("scale_1")), std::exp(get("scale_2")));
+    Quat q(get("rot_0"), get("rot_1"), get("rot_2"), get("rot_3"));
+    if (!(q.norm() > 0.0) || !g.mean.allFinite() || !g.scale.allFinite())
+      throw std::runtime_error(path + ": vertex " + std::to_string(i) + " is not finite/valid");
+    g.rotation = q.normalized();
+    out.push_back(g);
+  }
+  return out;
+}
+
+}  // namespace gvio

@@ -1,0 +1,67 @@
+#pragma once
+// The mapping module's one Config struct (DESIGN.md "One Config struct per module"): dense
+// stereo per keyframe, triangulation with covariance (paper eq. 12-13), Gaussian primitives,
+// voxel-hash fusion, rendering. bindMappingConfig() exposes every field under "mapping.*".
+#include <string>
+
+#include "gvio/core/config.hpp"
+
+namespace gvio {
+
+struct MappingConfig {
+  bool enabled = false;  // the pipeline builds a map (and writes map.ply) only when true
+
+  // Dense stereo per keyframe: the dense matcher sampled on a regular grid of left pixels.
+  std::string matcher = "dense";  // dense | searaft (the front-end's verifier gates both)
+  // DIS finest pyramid level for the keyframe flow (-1: the front-end's). Keyframes are few, so
+  // mapping affords half resolution (1) where tracking uses the preset's quarter (2): the
+  // median relative depth error on the simulated room drops from 1.4% to 0.8% (docs/mapping.md).
+  int dense_finest_scale = 1;
+  int stride_px = 4;              // grid step of the sampled left pixels
+  int border_px = 4;              // no samples closer than this to the image border
+  double min_depth_m = 0.2;       // depth range of kept points (left camera z)
+  double max_depth_m = 12.0;
+
+  // Eq. 12 noise: Sigma_obs (left) and Sigma_pro = Sigma_obs + lambda sigma_hat^2 I (right).
+  // Negative: take the front-end's covariance.sigma_obs_px2 / lambda_px2.
+  double sigma_obs_px2 = -1.0;
+  double lambda_px2 = -1.0;
+  int refine_iters = 2;  // Gauss-Newton steps after DLT (so that H^-1 is the estimate's covariance)
+  // Ill-conditioned points (tiny parallax, huge covariance) are dropped.
+  double max_sigma_m = 2.0;        // largest standard deviation (sqrt of max eigenvalue)
+  double max_rel_sigma = 0.3;      // largest sigma / depth
+  double max_condition = 1e10;     // largest condition number of H
+
+  // Gaussian primitives.
+  // uncertainty: covariance of eq. 13 (+ footprint), information-weighted fusion;
+  // isotropic: fixed-size spheres (fixed_scale_m), equally weighted fusion (the baseline);
+  // footprint: spheres sized by the pixel footprint only, equally weighted fusion.
+  std::string covariance_mode = "uncertainty";
+  double fixed_scale_m = 0.01;     // isotropic mode: the scale of every Gaussian
+  // Added to the propagated covariance: (footprint_k * stride * z / f)^2 I, the surface patch
+  // that one grid sample stands for (0 = the propagated covariance alone).
+  double footprint_k = 0.5;
+  double min_scale_m = 0.001;      // scales (sqrt of eigenvalues) are clamped to this range
+  double max_scale_m = 0.2;
+  double opacity_max = 0.95;       // opacity = opacity_max * (1 - mean sigma_hat), clamped
+  double opacity_min = 0.3;
+
+  // Fusion in a voxel hash.
+  double voxel_m = 0.02;
+  int max_gaussians = 1000000;     // beyond this the least informative are dropped first
+
+  // Renderer (EWA splatting).
+  int tile_px = 16;
+  double dilation_px2 = 0.3;       // low-pass filter added to every 2D covariance (3DGS)
+  double min_alpha = 1.0 / 255.0;  // splat contributions below this are skipped
+  double background = 0.0;         // intensity in [0,1] where nothing is rendered
+  int render_threads = 1;
+  double render_near_m = 0.2;           // Gaussians nearer than this (camera z) are not drawn
+  double render_frustum_margin = 0.15;  // ... nor those projecting beyond this image fraction
+};
+
+// Binds every field under `prefix` (default "mapping"). The pointers stay valid while *cfg lives.
+void bindMappingConfig(ConfigSchema& schema, MappingConfig* cfg,
+                       const std::string& prefix = "mapping");
+
+}  // namespace gvio

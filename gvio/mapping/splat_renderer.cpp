@@ -1,0 +1,143 @@
+#include "gvio/mapping/splat_renderer.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <thread>
+
+namespace gvio {
+namespace {
+
+struct Splat {
+  float u, v;           // projected mean (px)
+  float a, b, c;        // conic: inverse 2D covariance [a b; b c]
+  float opacity;
+  float intensity;
+  float depth;
+  int x0, y0, x1, y1;   // tile range, inclusive
+};
+
+constexpr float kMinTransmittance = 1e-4f;
+constexpr float kMaxAlpha = 0.99f;  // 3DGS: keeps every splat from fully hiding what is behind
+
+bool projectGaussian(const Gaussian& g, const CameraModel& cam, const SE3& T_c_w,
+                     const Mat3& R_c_w, const MappingConfig& cfg, int tiles_x, int tiles_y,
+                     Splat* s) {
+  const Vec3 p_c = T_c_w * g.mean;
+  if (p_c.z() < cfg.render_near_m) return false;
+  Vec2 uv;
+  Mat23 J;
+  if (!cam.project(p_c, &uv, &J)) return false;
+  // Frustum guard as in 3DGS: the linearisation of the projection is only trusted for centres
+  // inside the image enlarged by a margin; beyond, a near Gaussian's footprint explodes.
+  const double mx = cfg.render_frustum_margin * cam.width();
+  const double my = cfg.render_frustum_margin * cam.height();
+  if (uv.x() < -mx || uv.y() < -my || uv.x() > cam.width() - 1 + mx ||
+      uv.y() > cam.height() - 1 + my)
+    return false;
+  const Mat3 cov_c = R_c_w * g.covariance() * R_c_w.transpose();
+  Mat2 cov2 = J * cov_c * J.transpose();
+  cov2.diagonal().array() += cfg.dilation_px2;
+  const double det = cov2.determinant();
+  if (!(det > 0.0)) return false;
+  // 3 sigma of the major axis bounds the footprint.
+  const double mid = 0.5 * (cov2(0, 0) + cov2(1, 1));
+  const double lmax = mid + std::sqrt(std::max(0.1, mid * mid - det));
+  const double radius = std::ceil(3.0 * std::sqrt(lmax));
+  const double t = cfg.tile_px;
+  const int x0 = static_cast<int>(std::floor((uv.x() - radius) / t));
+  const int x1 = static_cast<int>(std::floor((uv.x() + radius) / t));
+  const int y0 = static_cast<int>(std::floor((uv.y() - radius) / t));
+  const int y1 = static_cast<int>(std::floor((uv.y() + radius) / t));
+  if (x1 < 0 || y1 < 0 || x0 >= tiles_x || y0 >= tiles_y) return false;
+  s->u = static_cast<float>(uv.x());
+  s->v = static_cast<float>(uv.y());
+  s->a = static_cast<float>(cov2(1, 1) / det);
+  s->b = static_cast<float>(-cov2(0, 1) / det);
+  s->c = static_cast<float>(cov2(0, 0) / det);
+  s->opacity = static_cast<float>(g.opacity);
+  s->intensity = static_cast<float>(
+      std::clamp((intensityFromShDc(g.f_dc[0]) + intensityFromShDc(g.f_dc[1]) +
+                  intensityFromShDc(g.f_dc[2])) / 3.0, 0.0, 1.0));
+  s->depth = static_cast<float>(p_c.z());
+  s->x0 = std::max(x0, 0);
+  s->y0 = std::max(y0, 0);
+  s->x1 = std::min(x1, tiles_x - 1);
+  s->y1 = std::min(y1, tiles_y - 1);
+  return true;
+}
+
+void compositeTile(const std::vector<Splat>& splats, const std::vector<uint32_t>& list, int tx,
+                   int ty, const MappingConfig& cfg, RenderResult* out) {
+  const int t = cfg.tile_px;
+  const int xe = std::min((tx + 1) * t, out->image.cols);
+  const int ye = std::min((ty + 1) * t, out->image.rows);
+  const float min_alpha = static_cast<float>(cfg.min_alpha);
+  for (int y = ty * t; y < ye; ++y) {
+    float* img = out->image.ptr<float>(y);
+    float* alp = out->alpha.ptr<float>(y);
+    for (int x = tx * t; x < xe; ++x) {
+      float T = 1.f, C = 0.f;
+      for (uint32_t id : list) {
+        const Splat& s = splats[id];
+        const float dx = x - s.u, dy = y - s.v;
+        const float power = -0.5f * (s.a * dx * dx + 2.f * s.b * dx * dy + s.c * dy * dy);
+        if (power > 0.f) continue;
+        const float alpha = std::min(kMaxAlpha, s.opacity * std::exp(power));
+        if (alpha < min_alpha) continue;
+        C += T * alpha * s.intensity;
+        T *= 1.f - alpha;
+        if (T < kMinTransmittance) break;
+      }
+      img[x] = C + T * static_cast<float>(cfg.background);
+      alp[x] = 1.f - T;
+    }
+  }
+}
+
+}  // namespace
+
+RenderResult SplatRenderer::render(const std::vector<Gaussian>& gaussians, const CameraModel& cam,
+                                   const SE3& T_w_c) const {
+  RenderResult out;
+  out.image = cv::Mat(cam.height(), cam.width(), CV_32FC1, cv::Scalar(cfg_.background));
+  out.alpha = cv::Mat::zeros(cam.height(), cam.width(), CV_32FC1);
+  const int t = std::max(cfg_.tile_px, 1);
+  const int tiles_x = (cam.width() + t - 1) / t, tiles_y = (cam.height() + t - 1) / t;
+  const SE3 T_c_w = T_w_c.inverse();
+  const Mat3 R_c_w = T_c_w.rotation();
+  std::vector<Splat> splats;
+  splats.reserve(gaussians.size() / 2);
+  for (const Gaussian& g : gaussians) {
+    Splat s;
+    if (projectGaussian(g, cam, T_c_w, R_c_w, cfg_, tiles_x, tiles_y, &s)) splats.push_back(s);
+  }
+  out.splats = static_cast<int>(splats.size());
+  // Global depth order, then binning keeps each tile's list sorted front to back.
+  std::vector<uint32_t> order(splats.size());
+  std::iota(order.begin(), order.end(), 0u);
+  std::stable_sort(order.begin(), order.end(),
+                   [&](uint32_t a, uint32_t b) { return splats[a].depth < splats[b].depth; });
+  std::vector<std::vector<uint32_t>> tiles(static_cast<size_t>(tiles_x) * tiles_y);
+  for (uint32_t id : order) {
+    const Splat& s = splats[id];
+    for (int ty = s.y0; ty <= s.y1; ++ty)
+      for (int tx = s.x0; tx <= s.x1; ++tx) tiles[ty * tiles_x + tx].push_back(id);
+  }
+  for (const auto& l : tiles) out.tile_entries += static_cast<int64_t>(l.size());
+  const int threads = std::max(1, cfg_.render_threads);
+  auto work = [&](int k) {
+    for (int i = k; i < tiles_x * tiles_y; i += threads)
+      compositeTile(splats, tiles[i], i % tiles_x, i / tiles_x, cfg_, &out);
+  };
+  if (threads == 1) {
+    work(0);
+  } else {
+    std::vector<std::thread> pool;
+    for (int k = 0; k < threads; ++k) pool.emplace_back(work, k);
+    for (auto& th : pool) th.join();
+  }
+  return out;
+}
+
+}  // namespace gvio

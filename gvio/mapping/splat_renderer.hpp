@@ -1,0 +1,34 @@
+#pragma once
+// CPU renderer of a Gaussian map by EWA splatting (Zwicker et al. 2002, as 3D Gaussian
+// Splatting uses it): each Gaussian is projected through the camera model linearised at its
+// mean (Sigma_2d = J R_c_w Sigma R_c_w^T J^T + dilation I, J the 2x3 projection Jacobian,
+// distortion included), binned into screen tiles, sorted by depth and alpha-composited front
+// to back: C = sum_i c_i a_i prod_{j<i} (1 - a_j), a_i = o_i exp(-d^T Sigma_2d^-1 d / 2).
+#include <opencv2/core.hpp>
+#include <vector>
+
+#include "gvio/core/camera.hpp"
+#include "gvio/mapping/gaussian.hpp"
+#include "gvio/mapping/mapping_config.hpp"
+
+namespace gvio {
+
+struct RenderResult {
+  cv::Mat image;  // CV_32FC1 intensity in [0,1] (colour's mean over the channels)
+  cv::Mat alpha;  // CV_32FC1 accumulated opacity 1 - prod(1 - a_i)
+  int splats = 0;            // Gaussians that reached the image
+  int64_t tile_entries = 0;  // (Gaussian, tile) pairs composited
+};
+
+class SplatRenderer {
+ public:
+  explicit SplatRenderer(const MappingConfig& cfg) : cfg_(cfg) {}
+  // Renders the camera `cam` at pose T_w_c (camera in world).
+  RenderResult render(const std::vector<Gaussian>& gaussians, const CameraModel& cam,
+                      const SE3& T_w_c) const;
+
+ private:
+  MappingConfig cfg_;
+};
+
+}  // namespace gvio
