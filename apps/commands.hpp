@@ -15,5 +15,6 @@ void addEval(CLI::App& app, ExitCode* rc);
 void addFrontend(CLI::App& app, ExitCode* rc);
 void addBench(CLI::App& app, ExitCode* rc);
 void addDemo(CLI::App& app, ExitCode* rc);
+void addRender(CLI::App& app, ExitCode* rc);
 
 }  // namespace gvio::cli

@@ -14,6 +14,7 @@ int main(int argc, char** argv) {
   gvio::cli::addFrontend(app, &rc);
   gvio::cli::addBench(app, &rc);
   gvio::cli::addDemo(app, &rc);
+  gvio::cli::addRender(app, &rc);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

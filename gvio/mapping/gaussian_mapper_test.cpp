@@ -121,11 +121,19 @@ TEST(MapExperiment, CleanRoomHeldOutQualitySurfaceErrorAndCoverage) {
     EXPECT_EQ(m.render.frames.size(), 3u);
     EXPECT_GT(m.surface.evaluated, 0.5 * m.gaussians);
   }
+  // Measured (Release, this sequence): PSNR 16.8-17.4 dB, covered 0.87, surface median 3.6 cm,
+  // 95% coverage 0.987; the bars leave ~2.5 dB and ~50% margins.
   const ModeScore& u = r.modes[0];
-  EXPECT_GT(u.render.mean_psnr, 0.0);
-  EXPECT_GT(u.render.mean_covered, 0.0);
-  EXPECT_LT(u.surface.median_m, 1.0);
-  EXPECT_GT(u.coverage.inside_95, 0.0);
+  EXPECT_EQ(u.mode, "uncertainty");
+  EXPECT_GT(u.render.mean_psnr, 14.0);
+  EXPECT_GT(u.render.mean_ssim, 0.4);
+  EXPECT_GT(u.render.mean_covered, 0.75);
+  EXPECT_LT(u.surface.median_m, 0.06);
+  EXPECT_GT(u.coverage.inside_95, 0.85);
+  EXPECT_GT(u.coverage.evaluated, 50000);
+  // The isotropic spheres of fixed size are no calibrated uncertainty: far fewer true points
+  // fall inside their "95%" sphere than inside the propagated ellipsoids.
+  EXPECT_LT(r.modes[1].coverage.inside_95, u.coverage.inside_95 - 0.1);
 }
 
 }  // namespace

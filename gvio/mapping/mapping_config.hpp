@@ -42,7 +42,7 @@ struct MappingConfig {
   // that one grid sample stands for (0 = the propagated covariance alone).
   double footprint_k = 0.5;
   double min_scale_m = 0.001;      // scales (sqrt of eigenvalues) are clamped to this range
-  double max_scale_m = 0.2;
+  double max_scale_m = 0.05;  // limits the depth-direction needles (docs/mapping.md)
   double opacity_max = 0.95;       // opacity = opacity_max * (1 - mean sigma_hat), clamped
   double opacity_min = 0.3;
 
