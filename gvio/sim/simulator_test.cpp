@@ -1,6 +1,7 @@
 #include "gvio/sim/simulator.hpp"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
@@ -16,8 +17,10 @@ namespace gvio::sim {
 namespace {
 namespace fs = std::filesystem;
 
+// Per process: ctest runs each test in its own process, several at once.
 fs::path tmpDir(const std::string& name) {
-  const fs::path p = fs::temp_directory_path() / ("gvio_sim_test_" + name);
+  const fs::path p = fs::temp_directory_path() /
+                     ("gvio_sim_test_" + name + "_" + std::to_string(::getpid()));
   fs::remove_all(p);
   return p;
 }
