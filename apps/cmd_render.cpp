@@ -158,14 +158,16 @@ int runCompare(const RenderRequest& q) {
                         {"ill_conditioned", t.ill_conditioned}};
   std::printf("gvio render --compare: %d keyframes, %zu points, held-out frames %zu\n",
               r.keyframes, r.points, r.eval_frames.size());
-  std::printf("%-12s %9s %8s %7s %8s %11s %11s %9s %9s\n", "mode", "gaussians", "PSNR_dB", "SSIM",
-              "covered", "surf_mean_m", "surf_med_m", "inside95", "scale95");
+  std::printf("%-12s %9s %8s %8s %7s %8s %11s %11s %9s %9s\n", "mode", "gaussians", "PSNR_dB",
+              "PSNRcov", "SSIM", "covered", "surf_mean_m", "surf_med_m", "inside95", "scale95");
   for (const ModeScore& m : r.modes) {
     nlohmann::json mj = scoresJson(m.render);
     mj["gaussians"] = m.gaussians;
     if (r.has_truth) {
       mj["surface_error"] = {{"mean_m", m.surface.mean_m}, {"median_m", m.surface.median_m},
                              {"rmse_m", m.surface.rmse_m}, {"evaluated", m.surface.evaluated},
+                             {"mean_certain_half_m", m.surface.mean_certain_half_m},
+                             {"median_certain_half_m", m.surface.median_certain_half_m},
                              {"total", m.surface.total}};
       if (m.coverage.evaluated > 0)
         mj["coverage_95"] = {{"inside", m.coverage.inside_95},
@@ -174,10 +176,13 @@ int runCompare(const RenderRequest& q) {
                              {"evaluated", m.coverage.evaluated}};
     }
     j["modes"][m.mode] = mj;
-    std::printf("%-12s %9zu %8.2f %7.4f %8.3f %11.4f %11.4f %9.3f %9.2f\n", m.mode.c_str(),
-                m.gaussians, m.render.mean_psnr, m.render.mean_ssim, m.render.mean_covered,
-                m.surface.mean_m, m.surface.median_m, m.coverage.inside_95,
+    std::printf("%-12s %9zu %8.2f %8.2f %7.4f %8.3f %11.4f %11.4f %9.3f %9.2f\n", m.mode.c_str(),
+                m.gaussians, m.render.mean_psnr, m.render.mean_psnr_covered, m.render.mean_ssim,
+                m.render.mean_covered, m.surface.mean_m, m.surface.median_m, m.coverage.inside_95,
                 m.coverage.scale_for_95);
+    if (m.surface.mean_certain_half_m > 0.0)
+      std::printf("%-12s surface error of the more certain half: mean %.4f m, median %.4f m\n", "",
+                  m.surface.mean_certain_half_m, m.surface.median_certain_half_m);
   }
   j["config"] = schema.values();
   writeJson(fs::path(q.out) / "comparison.json", j);

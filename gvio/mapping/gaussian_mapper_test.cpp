@@ -131,6 +131,11 @@ TEST(MapExperiment, CleanRoomHeldOutQualitySurfaceErrorAndCoverage) {
   EXPECT_LT(u.surface.median_m, 0.06);
   EXPECT_GT(u.coverage.inside_95, 0.85);
   EXPECT_GT(u.coverage.evaluated, 50000);
+  // Reported, not asserted: on DIS the more certain half (by eq. 13) is NOT nearer the true
+  // surface (measured 4.3 vs 3.6 cm median) -- see docs/mapping.md.
+  std::printf("certain half: mean %.4f median %.4f\n", u.surface.mean_certain_half_m,
+              u.surface.median_certain_half_m);
+  EXPECT_GT(u.surface.median_certain_half_m, 0.0);
   // The isotropic spheres of fixed size are no calibrated uncertainty: far fewer true points
   // fall inside their "95%" sphere than inside the propagated ellipsoids.
   EXPECT_LT(r.modes[1].coverage.inside_95, u.coverage.inside_95 - 0.1);

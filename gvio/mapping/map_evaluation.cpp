@@ -63,7 +63,7 @@ bool interpolatePose(const std::vector<StampedPose>& traj, TimeNs t, SE3* T_w_b,
 SurfaceErrorStats surfaceError(const GaussianMap& map, const std::map<int, FrameTruth>& truth,
                                const CameraModel& cam) {
   SurfaceErrorStats st;
-  std::vector<double> err;
+  std::vector<double> err, trace;
   for (const MapEntry& e : map.entries()) {
     ++st.total;
     const auto it = truth.find(e.keyframe);
@@ -74,6 +74,7 @@ SurfaceErrorStats surfaceError(const GaussianMap& map, const std::map<int, Frame
     if (p_c.z() <= 0.0 || !cam.project(p_c, &uv) || !trueDepthAt(it->second.depth, uv, &z_true))
       continue;
     err.push_back(std::abs(p_c.z() - z_true) * p_c.norm() / p_c.z());
+    trace.push_back(e.covariance().trace());
   }
   st.evaluated = static_cast<int>(err.size());
   if (err.empty()) return st;
@@ -85,6 +86,19 @@ SurfaceErrorStats surfaceError(const GaussianMap& map, const std::map<int, Frame
   st.mean_m = sum / err.size();
   st.rmse_m = std::sqrt(sq / err.size());
   st.median_m = median(err);
+  if (map.mode() == CovarianceMode::kUncertainty) {
+    std::vector<size_t> idx(err.size());
+    for (size_t i = 0; i < idx.size(); ++i) idx[i] = i;
+    const size_t half = std::max<size_t>(idx.size() / 2, 1);
+    std::nth_element(idx.begin(), idx.begin() + (half - 1), idx.end(),
+                     [&](size_t a, size_t b) { return trace[a] < trace[b]; });
+    std::vector<double> sel;
+    for (size_t i = 0; i < half; ++i) sel.push_back(err[idx[i]]);
+    double s = 0.0;
+    for (double x : sel) s += x;
+    st.mean_certain_half_m = s / sel.size();
+    st.median_certain_half_m = median(sel);
+  }
   return st;
 }
 

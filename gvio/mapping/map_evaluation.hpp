@@ -31,6 +31,10 @@ struct SurfaceErrorStats {
   int total = 0;      // map entries
   int evaluated = 0;  // those with a valid true depth at their projection
   double mean_m = 0.0, median_m = 0.0, rmse_m = 0.0;
+  // The same over the half of the evaluated entries with the smallest propagated covariance
+  // (trace of Lambda^-1): what knowing the uncertainty buys when it is used to select points.
+  // Uncertainty mode only (the baselines carry no per-point uncertainty); 0 otherwise.
+  double mean_certain_half_m = 0.0, median_certain_half_m = 0.0;
 };
 
 // For each map entry: its mean projected into the left camera of the keyframe that created it;
