@@ -12,6 +12,8 @@ pipeline:
   lost_frames: 10  # consecutive poor frames that declare loss
   max_time_gap_s: 0.5  # a longer gap between frames or IMU samples restarts the estimator (s)
   success_min_ratio: 0.9  # a run succeeds if it has poses for at least this fraction of its frames
+  map_keyframe_dist_m: 0.25  # mapping: a frame is mapped after the camera moved this far since the last one (m)
+  map_keyframe_angle_deg: 10.0  # mapping: ... or turned this much (deg)
 frontend:
   detector:
     cell_px: 35  # grid cell side (px) for FAST detection
@@ -22,6 +24,8 @@ frontend:
     mask_radius_px: 10  # no new feature within this radius of an existing one (px)
     border_px: 8  # no feature closer than this to the border (px)
     max_features: 0  # cap on features per frame (0 = none)
+    prune_tracked: true  # drop tracked features beyond the cell budget or within the mask radius of longer tracks
+    prune_cell_slack: 1  # tracked features may exceed max_per_cell by this much before pruning
   klt:
     win_px: 21  # KLT window side (px)
     pyr_levels: 3  # KLT pyramid levels above the base image
@@ -31,16 +35,17 @@ frontend:
     min_eig: 0.0001  # KLT minimum eigenvalue of the window's gradient matrix
     normalize_brightness: false  # scale each image to a fixed mean/std before KLT (global gain/offset invariance)
   dense:
-    preset: "medium"  # OpenCV DIS optical flow preset (ultrafast|fast|medium)
-    finest_scale: 1  # DIS finest scale (0 = full resolution)
-    grad_desc_iters: 25  # DIS gradient descent iterations
-    var_refine_iters: 5  # DIS variational refinement iterations (0 = off)
+    preset: "fast"  # OpenCV DIS optical flow preset (ultrafast|fast|medium)
+    finest_scale: -1  # DIS finest scale (0 = full resolution; -1 = preset)
+    grad_desc_iters: -1  # DIS gradient descent iterations (-1 = preset)
+    var_refine_iters: -1  # DIS variational refinement iterations (0 = off; -1 = preset)
     fb_cap_px: 8.0  # left-right consistency error is clamped here before min-max normalization (px)
     norm_eps: 1e-06  # epsilon of the min-max normalization (paper eq. 6)
   stereo:
     matcher: "dense"  # stereo matcher: klt (S-KLT), dense (DIS flow), searaft (learned) (klt|dense|searaft)
     rematch_lost_right: true  # also stereo-match features whose right track was lost
     max_rematch_tries: 3  # a feature whose stereo match failed this many frames in a row is not retried
+    klt_pyr_levels: 3  # pyramid levels of the KLT stereo matcher (large disparities need more)
     klt_init_depth_m: 4.0  # KLT stereo initial guess: left ray at this depth projected right (0 = same pixel)
   temporal:
     tracker: "klt"  # temporal tracker on both streams: klt or dense (DIS flow) (klt|dense)
@@ -78,9 +83,10 @@ backend:
     chi2: 5.991  # chi-square threshold (2 dof) on the whitened residual; 5.991 = 95%
   solver:
     max_iterations: 8  # Levenberg-Marquardt iterations
-    max_time_s: 0.05  # wall time limit of one solve (s)
+    max_time_s: 0.3  # wall-time safety limit of one solve (s); max_iterations is the normal bound
     linear_solver: "dense_schur"  # Schur-complement linear solver (landmarks eliminated first) (dense_schur|sparse_schur)
     num_threads: 1  # Ceres threads
+    dense_backend: "eigen"  # dense linear algebra of the reduced (Schur) system: Eigen or LAPACK/BLAS (eigen|lapack)
   imu:
     gravity: 9.81  # gravity magnitude (m/s^2), along -z of the world
     noise_scale: 1.0  # multiplies the calibration's IMU noise densities and random walks
@@ -98,7 +104,7 @@ backend:
     prior_sigma_yaw: 0.001  # prior sigma of yaw (rad)
     prior_sigma_p: 0.001  # prior sigma of position (m)
     prior_sigma_v: 0.1  # prior sigma of velocity (m/s)
-    prior_sigma_bg: 0.005  # prior sigma of gyro bias (rad/s)
+    prior_sigma_bg: 0.01  # prior sigma of gyro bias (rad/s)
     prior_sigma_ba: 0.2  # prior sigma of accel bias (m/s^2)
   health:
     max_velocity: 30.0  # diverged above this speed (m/s)
@@ -107,5 +113,37 @@ backend:
     lost_min_landmarks: 6  # a frame observing fewer landmarks than this counts towards 'lost'
     lost_frames: 5  # consecutive such frames before status() reports lost
   marginalization:
-    eigen_threshold: 1e-10  # relative eigenvalue below which a prior direction is dropped
-  compute_covariance: false  # compute the latest pose's covariance after each solve (NEES, diagnostics)
+    eigen_threshold: 1e-12  # relative eigenvalue (Jacobi-scaled prior Hessian) below which a direction is dropped
+    fej: true  # linearize prior blocks at their first estimate (FEJ) in later marginalizations
+  debug:
+    check_marginalization: false  # re-solve around each marginalization and record the state shift (tests only)
+mapping:
+  enabled: false  # build the uncertainty-aware Gaussian map (map.ply)
+  matcher: "dense"  # dense stereo matcher per keyframe (gated by the front-end's verifier) (dense|searaft)
+  dense_finest_scale: 1  # DIS finest pyramid level of the keyframe flow (-1 = frontend.dense.finest_scale)
+  stride_px: 4  # grid step of the sampled left pixels (px)
+  border_px: 4  # no samples closer than this to the border (px)
+  min_depth_m: 0.2  # nearest kept point (left camera z, m)
+  max_depth_m: 12.0  # farthest kept point (left camera z, m)
+  sigma_obs_px2: -1.0  # Sigma_obs of eq. 12 (px^2); negative = frontend.covariance.sigma_obs_px2
+  lambda_px2: -1.0  # lambda of Sigma_pro = Sigma_obs + lambda sigma_hat^2 I (px^2); negative = front-end's
+  refine_iters: 2  # Gauss-Newton steps after the DLT triangulation
+  max_sigma_m: 2.0  # drop points whose largest std deviation exceeds this
+  max_rel_sigma: 0.3  # drop points whose largest sigma / depth exceeds this
+  max_condition: 10000000000.0  # drop points whose H condition number exceeds this
+  covariance_mode: "uncertainty"  # Gaussian shape: propagated covariance, fixed spheres, or footprint spheres (uncertainty|isotropic|footprint)
+  fixed_scale_m: 0.01  # isotropic mode: scale of every Gaussian (m)
+  footprint_k: 0.5  # adds (k * stride * z / f)^2 I to the covariance (the sample's surface patch)
+  min_scale_m: 0.001  # smallest Gaussian scale (m)
+  max_scale_m: 0.05  # largest Gaussian scale (m)
+  opacity_max: 0.95  # opacity of a fully confident Gaussian
+  opacity_min: 0.3  # lowest opacity
+  voxel_m: 0.02  # voxel size of the fusion hash (m)
+  max_gaussians: 1000000  # map size cap (least informative dropped first)
+  tile_px: 16  # renderer tile side (px)
+  dilation_px2: 0.3  # low-pass variance added to each 2D covariance
+  min_alpha: 0.00392156862745  # splat contributions below this alpha are skipped
+  background: 0.0  # rendered intensity where the map is empty [0,1]
+  render_near_m: 0.2  # renderer near plane (camera z, m)
+  render_frustum_margin: 0.15  # Gaussians whose centre projects beyond the image enlarged by this fraction are culled
+  render_threads: 1  # renderer threads (tiles are independent)

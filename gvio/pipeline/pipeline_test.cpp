@@ -9,6 +9,7 @@
 
 #include "gvio/eval/ate.hpp"
 #include "gvio/io/euroc_reader.hpp"
+#include "gvio/mapping/gaussian_ply.hpp"
 #include "gvio/pipeline/report.hpp"
 #include "gvio/pipeline/runner.hpp"
 #include "gvio/sim/simulator.hpp"
@@ -192,6 +193,35 @@ TEST(SystemConfig, UnknownKeysAndAblationSwitches) {
     SystemConfig c;
     EXPECT_NO_THROW(loadSystemConfig(&c, std::string(GVIO_SOURCE_DIR) + "/configs/" + p, {})) << p;
   }
+}
+
+}  // namespace
+}  // namespace gvio
+
+namespace gvio {
+namespace {
+
+TEST(Pipeline, MappingBuildsAndWritesAGaussianMap) {
+  sim::SimOptions o;
+  o.seed = 5;
+  o.duration_s = 6.0;
+  const std::string ds = ensureSequence("room_clean_6s_seed5", o);
+  SystemConfig cfg = testConfig();
+  cfg.mapping.enabled = true;
+  cfg.pipeline.max_frames = 80;
+  const RunResult r = runOn(ds, cfg);
+  ASSERT_TRUE(r.mapper);
+  EXPECT_GE(r.mapped_frames, 2);
+  const size_t n = r.mapper->map().gaussians().size();
+  EXPECT_GT(n, 1000u);
+  ConfigSchema schema;
+  bindSystemConfig(schema, &cfg);
+  const fs::path out = fs::temp_directory_path() / ("gvio_map_run_" + std::to_string(::getpid()));
+  const RunOutputs w = writeRunOutputs(out.string(), r, schema, ds, "");
+  ASSERT_FALSE(w.map.empty());
+  EXPECT_EQ(readGaussianPly(w.map).size(), n);
+  std::printf("mapping: %d frames mapped, %zu Gaussians\n", r.mapped_frames, n);
+  fs::remove_all(out);
 }
 
 }  // namespace

@@ -97,6 +97,13 @@ RunOutputs writeRunOutputs(const std::string& out_dir, const RunResult& r,
   nlohmann::json rep = makeRunReport(r, config, dataset, o.ate ? &*o.ate : nullptr);
   if (!gt_path.empty()) rep["ground_truth"] = gt_path;
   if (!eval_error.empty()) rep["eval_error"] = eval_error;
+  if (r.mapper) {
+    o.map = (fs::path(out_dir) / "map.ply").string();
+    r.mapper->writePly(o.map);
+    rep["mapping"] = {{"mapped_frames", r.mapped_frames},
+                      {"gaussians", r.mapper->map().gaussians().size()},
+                      {"ply", o.map}};
+  }
   o.report = (fs::path(out_dir) / "report.json").string();
   std::ofstream(o.report) << rep.dump(2) << "\n";
   o.config = (fs::path(out_dir) / "config.yaml").string();

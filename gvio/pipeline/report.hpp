@@ -18,7 +18,7 @@ nlohmann::json makeRunReport(const RunResult& r, const ConfigSchema& config,
                              const std::string& dataset, const AteResult* ate);
 
 struct RunOutputs {
-  std::string trajectory, report, config, eval_json, plot;  // paths written ("" if not)
+  std::string trajectory, report, config, eval_json, plot, map;  // paths written ("" if not)
   std::optional<AteResult> ate;
 };
 

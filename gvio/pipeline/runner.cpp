@@ -20,6 +20,7 @@ struct BackendItem {
   std::vector<ImuSample> imu;
   FrameObservations obs;
   bool has_frame = false;
+  StereoFrame images;  // only when mapping (cv::Mat shares the pixels, no copy)
 };
 
 // Integrates the gyro between two frame times with the current bias estimate: the rotation
@@ -100,6 +101,7 @@ class BackendWorker {
         result_->init_time_s = nsToSec(obs.t - first_frame_t_);
       }
       result_->trajectory.push_back({obs.t, stitcher_.apply(s.T_w_b)});
+      maybeMap(item, result_->trajectory.back().T_w_b);
       std::lock_guard<std::mutex> lock(bias_mutex_);
       b_g_ = s.b_g;
     } else {
@@ -111,6 +113,23 @@ class BackendWorker {
       restart("fewer than " + std::to_string(cfg_.pipeline.lost_min_features) +
               " stereo features for " + std::to_string(poor_frames_) + " frames");
     }
+  }
+
+  // Dense stereo + triangulation + fusion of frames spaced by the pipeline's map keyframe
+  // policy, at the back-end's (stitched) pose estimate.
+  void maybeMap(const BackendItem& item, const SE3& T_w_b) {
+    if (!result_->mapper || item.images.left.empty()) return;
+    if (mapped_any_) {
+      const SE3 d = last_mapped_.inverse() * T_w_b;
+      const double angle_deg = so3::log(d.so3()).norm() * 180.0 / M_PI;
+      if (d.translation().norm() < cfg_.pipeline.map_keyframe_dist_m &&
+          angle_deg < cfg_.pipeline.map_keyframe_angle_deg)
+        return;
+    }
+    result_->mapper->addKeyframe(item.images, T_w_b);
+    last_mapped_ = T_w_b;
+    mapped_any_ = true;
+    ++result_->mapped_frames;
   }
 
   Vec3 gyroBias() const {
@@ -138,6 +157,8 @@ class BackendWorker {
   SegmentStitcher stitcher_;
   TimeNs last_imu_t_ = -1, last_frame_t_ = -1, first_frame_t_ = -1;
   int poor_frames_ = 0;
+  SE3 last_mapped_;
+  bool mapped_any_ = false;
   mutable std::mutex bias_mutex_;
   Vec3 b_g_ = Vec3::Zero();
 };
@@ -157,6 +178,8 @@ RunResult Runner::run(DatasetReader& reader, const std::atomic<bool>* stop) {
       pc.max_frames > 0 ? std::min<size_t>(available, pc.max_frames) : available;
 
   Frontend frontend(cfg_.frontend, rig_.stereo);
+  if (cfg_.mapping.enabled)
+    result.mapper = std::make_shared<GaussianMapper>(cfg_.mapping, cfg_.frontend, rig_.stereo);
   BackendWorker backend(cfg_, rig_, &result);
   BoundedQueue<BackendItem> queue(pc.queue_capacity);
   std::thread backend_thread;
@@ -208,6 +231,7 @@ RunResult Runner::run(DatasetReader& reader, const std::atomic<bool>* stop) {
                         rig_.stereo.T_b_c(0));
     pending.obs = frontend.process(ev.frame, prior);
     pending.has_frame = true;
+    if (result.mapper) pending.images = ev.frame;
     prev_frame_t = ev.frame.t;
     since_last_frame.clear();
     deliver(std::move(pending));
@@ -224,6 +248,7 @@ RunResult Runner::run(DatasetReader& reader, const std::atomic<bool>* stop) {
   result.frontend = frontend.totalStats();
   result.timers.merge(frontend.timers());  // already named "frontend.*"
   result.timers.merge(pipeline_timers, "pipeline.");
+  if (result.mapper) result.timers.merge(result.mapper->timers());
   result.dataset_warnings = reader.warnings();
   result.wall_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();

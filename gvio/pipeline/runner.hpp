@@ -4,6 +4,7 @@
 // (the paper's parallel front-end/back-end). Tracking loss restarts the estimator in a new
 // segment. Deterministic when `pipeline.threaded` is false.
 #include <atomic>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -12,6 +13,7 @@
 #include "gvio/frontend/frontend.hpp"
 #include "gvio/io/dataset.hpp"
 #include "gvio/io/trajectory_io.hpp"
+#include "gvio/mapping/gaussian_mapper.hpp"
 #include "gvio/pipeline/system_config.hpp"
 
 namespace gvio {
@@ -34,6 +36,9 @@ struct RunResult {
   FrontendStats frontend;        // accumulated counts
   TimerRegistry timers;          // "frontend.*", "backend.*", "pipeline.frame"
   std::vector<std::string> dataset_warnings;
+  // With mapping.enabled: the uncertainty-aware Gaussian map of the mapped frames.
+  std::shared_ptr<GaussianMapper> mapper;
+  int mapped_frames = 0;
 };
 
 class Runner {

@@ -20,8 +20,13 @@ void bindSystemConfig(ConfigSchema& s, SystemConfig* c) {
         "a longer gap between frames or IMU samples restarts the estimator (s)");
   s.add("pipeline.success_min_ratio", &p.success_min_ratio,
         "a run succeeds if it has poses for at least this fraction of its frames");
+  s.add("pipeline.map_keyframe_dist_m", &p.map_keyframe_dist_m,
+        "mapping: a frame is mapped after the camera moved this far since the last one (m)");
+  s.add("pipeline.map_keyframe_angle_deg", &p.map_keyframe_angle_deg,
+        "mapping: ... or turned this much (deg)");
   bindFrontendConfig(s, &c->frontend, "frontend");
   bindBackendConfig(s, &c->backend);
+  bindMappingConfig(s, &c->mapping, "mapping");
 }
 
 ConfigSchema loadSystemConfig(SystemConfig* cfg, const std::string& preset_path,

@@ -7,6 +7,7 @@
 #include "gvio/backend/backend_config.hpp"
 #include "gvio/core/config.hpp"
 #include "gvio/frontend/frontend_config.hpp"
+#include "gvio/mapping/mapping_config.hpp"
 
 namespace gvio {
 
@@ -23,12 +24,17 @@ struct PipelineConfig {
   int lost_frames = 10;
   double max_time_gap_s = 0.5;   // a larger gap between frames (or IMU) forces a restart
   double success_min_ratio = 0.9;  // paper's success rate: poses for >= 90% of the frames
+  // With mapping.enabled: a frame joins the map when the camera moved this far (or turned
+  // this much) since the last mapped frame, using the back-end's estimate at that frame.
+  double map_keyframe_dist_m = 0.25;
+  double map_keyframe_angle_deg = 10.0;
 };
 
 struct SystemConfig {
   PipelineConfig pipeline;
   FrontendConfig frontend;
   BackendConfig backend;
+  MappingConfig mapping;
 };
 
 void bindSystemConfig(ConfigSchema& schema, SystemConfig* cfg);
