@@ -76,9 +76,13 @@ nlohmann::json scoresJson(const RenderScores& s) {
   j["mean_covered"] = s.mean_covered;
   j["mean_render_ms"] = s.mean_render_ms;
   for (const FrameScore& f : s.frames)
-    j["frames"].push_back({{"frame", f.frame}, {"t_ns", f.t}, {"psnr_db", f.psnr},
-                           {"ssim", f.ssim}, {"psnr_covered_db", f.psnr_covered},
-                           {"covered", f.covered}, {"render_ms", f.render_ms}});
+    j["frames"].push_back({{"frame", f.frame},
+                           {"t_ns", f.t},
+                           {"psnr_db", f.psnr},
+                           {"ssim", f.ssim},
+                           {"psnr_covered_db", f.psnr_covered},
+                           {"covered", f.covered},
+                           {"render_ms", f.render_ms}});
   return j;
 }
 
@@ -88,7 +92,8 @@ void writeJson(const fs::path& p, const nlohmann::json& j) {
   if (!out) throw std::runtime_error(p.string() + ": cannot write");
 }
 
-ConfigSchema bindConfigs(MappingConfig* m, FrontendConfig* fe, const std::vector<std::string>& sets) {
+ConfigSchema bindConfigs(MappingConfig* m, FrontendConfig* fe,
+                         const std::vector<std::string>& sets) {
   ConfigSchema schema;
   bindMappingConfig(schema, m);
   bindFrontendConfig(schema, fe);
@@ -109,15 +114,16 @@ int runRender(const RenderRequest& q) {
   fs::create_directories(q.out);
   const RenderScores s =
       renderAndScore(gs, q.dataset, readTrajectory(q.trajectory), frames, mcfg, q.out, &warnings);
-  for (const std::string& w : warnings) std::fprintf(stderr, "gvio render: warning: %s\n", w.c_str());
+  for (const std::string& w : warnings)
+    std::fprintf(stderr, "gvio render: warning: %s\n", w.c_str());
   nlohmann::json j = scoresJson(s);
   j["map"] = q.map;
   j["gaussians"] = gs.size();
   writeJson(fs::path(q.out) / "render_scores.json", j);
-  std::printf("gvio render: %zu Gaussians, %zu frames: PSNR %.2f dB, SSIM %.4f, covered %.3f, "
-              "%.1f ms/frame\n",
-              gs.size(), s.frames.size(), s.mean_psnr, s.mean_ssim, s.mean_covered,
-              s.mean_render_ms);
+  std::printf(
+      "gvio render: %zu Gaussians, %zu frames: PSNR %.2f dB, SSIM %.4f, covered %.3f, "
+      "%.1f ms/frame\n",
+      gs.size(), s.frames.size(), s.mean_psnr, s.mean_ssim, s.mean_covered, s.mean_render_ms);
   return s.frames.empty() ? 1 : 0;
 }
 
@@ -139,7 +145,8 @@ int runCompare(const RenderRequest& q) {
   };
   fs::create_directories(q.out);
   const MapExperimentResult r = runMapExperiment(o);
-  for (const std::string& w : r.warnings) std::fprintf(stderr, "gvio render: warning: %s\n", w.c_str());
+  for (const std::string& w : r.warnings)
+    std::fprintf(stderr, "gvio render: warning: %s\n", w.c_str());
   nlohmann::json j;
   j["dataset"] = q.dataset;
   j["keyframes"] = r.keyframes;
@@ -147,25 +154,28 @@ int runCompare(const RenderRequest& q) {
   j["points"] = r.points;
   j["isotropic_scale_m"] = r.isotropic_scale_m;
   j["mean_keyframe_ms"] = r.mean_keyframe_ms;
-  j["verify"] = {{"checked", r.verify.checked}, {"accepted", r.verify.accepted},
+  j["verify"] = {{"checked", r.verify.checked},
+                 {"accepted", r.verify.accepted},
                  {"invalid", r.verify.invalid},
                  {"rejected_uncertainty", r.verify.rejected_uncertainty},
                  {"rejected_epipolar", r.verify.rejected_epipolar},
                  {"rejected_depth", r.verify.rejected_depth}};
   const TriangulationCounts& t = r.triangulation;
-  j["triangulation"] = {{"attempted", t.attempted}, {"ok", t.ok}, {"no_bearing", t.no_bearing},
-                        {"dlt_failed", t.dlt_failed}, {"depth_range", t.depth_range},
-                        {"ill_conditioned", t.ill_conditioned}};
-  std::printf("gvio render --compare: %d keyframes, %zu points, held-out frames %zu\n",
-              r.keyframes, r.points, r.eval_frames.size());
+  j["triangulation"] = {{"attempted", t.attempted},     {"ok", t.ok},
+                        {"no_bearing", t.no_bearing},   {"dlt_failed", t.dlt_failed},
+                        {"depth_range", t.depth_range}, {"ill_conditioned", t.ill_conditioned}};
+  std::printf("gvio render --compare: %d keyframes, %zu points, held-out frames %zu\n", r.keyframes,
+              r.points, r.eval_frames.size());
   std::printf("%-12s %9s %8s %8s %7s %8s %11s %11s %9s %9s\n", "mode", "gaussians", "PSNR_dB",
               "PSNRcov", "SSIM", "covered", "surf_mean_m", "surf_med_m", "inside95", "scale95");
   for (const ModeScore& m : r.modes) {
     nlohmann::json mj = scoresJson(m.render);
     mj["gaussians"] = m.gaussians;
     if (r.has_truth) {
-      mj["surface_error"] = {{"mean_m", m.surface.mean_m}, {"median_m", m.surface.median_m},
-                             {"rmse_m", m.surface.rmse_m}, {"evaluated", m.surface.evaluated},
+      mj["surface_error"] = {{"mean_m", m.surface.mean_m},
+                             {"median_m", m.surface.median_m},
+                             {"rmse_m", m.surface.rmse_m},
+                             {"evaluated", m.surface.evaluated},
                              {"mean_certain_half_m", m.surface.mean_certain_half_m},
                              {"median_certain_half_m", m.surface.median_certain_half_m},
                              {"total", m.surface.total}};
@@ -193,8 +203,9 @@ int runCompare(const RenderRequest& q) {
 
 void addRender(CLI::App& app, ExitCode* rc) {
   auto q = std::make_shared<RenderRequest>();
-  auto* cmd = app.add_subcommand("render", "Render a Gaussian map at dataset frames (PSNR/SSIM), "
-                                           "or --compare uncertainty-aware vs isotropic maps");
+  auto* cmd = app.add_subcommand("render",
+                                 "Render a Gaussian map at dataset frames (PSNR/SSIM), "
+                                 "or --compare uncertainty-aware vs isotropic maps");
   cmd->add_option("--map", q->map, "map.ply in the 3D Gaussian Splatting layout");
   cmd->add_option("--dataset", q->dataset, "EuRoC-layout dataset folder")->required();
   cmd->add_option("--trajectory", q->trajectory,

@@ -13,11 +13,11 @@ constexpr double kShC0 = 0.28209479177387814;
 
 struct Gaussian {
   Vec3 mean = Vec3::Zero();
-  Vec3 scale = Vec3::Constant(0.01);    // standard deviations along the rotation's axes (m)
-  Quat rotation = Quat::Identity();     // unit, Hamilton
+  Vec3 scale = Vec3::Constant(0.01);  // standard deviations along the rotation's axes (m)
+  Quat rotation = Quat::Identity();   // unit, Hamilton
   std::array<float, 3> f_dc = {0.f, 0.f, 0.f};
-  double opacity = 0.5;                 // in (0,1)
-  Mat3 covariance() const;              // R diag(s^2) R^T
+  double opacity = 0.5;     // in (0,1)
+  Mat3 covariance() const;  // R diag(s^2) R^T
 };
 
 // Eigen-decomposition of a symmetric positive (semi)definite covariance: scales = sqrt of the

@@ -1,7 +1,7 @@
 #include "gvio/mapping/gaussian_mapper.hpp"
 
-#include <opencv2/imgproc.hpp>
 #include <cmath>
+#include <opencv2/imgproc.hpp>
 #include <stdexcept>
 
 #include "gvio/mapping/gaussian_ply.hpp"
@@ -9,8 +9,7 @@
 namespace gvio {
 
 KeyframeStereo::KeyframeStereo(const MappingConfig& cfg, const FrontendConfig& fe,
-                               const StereoCalibration& calib,
-                               const LearnedMatcherFactory& learned)
+                               const StereoCalibration& calib, const LearnedMatcherFactory& learned)
     : cfg_(cfg) {
   if (cfg.stride_px < 1) throw std::invalid_argument("mapping.stride_px must be >= 1");
   if (cfg.matcher != "dense" && cfg.matcher != "searaft")
@@ -55,8 +54,7 @@ DenseStereoSamples KeyframeStereo::match(const cv::Mat& left, const cv::Mat& rig
 }
 
 GaussianMapper::GaussianMapper(const MappingConfig& cfg, const FrontendConfig& fe,
-                               const StereoCalibration& calib,
-                               const LearnedMatcherFactory& learned)
+                               const StereoCalibration& calib, const LearnedMatcherFactory& learned)
     : cfg_(cfg), calib_(calib), stereo_(cfg, fe, calib, learned), map_(cfg) {
   sigma_obs_px2_ = cfg.sigma_obs_px2 >= 0.0 ? cfg.sigma_obs_px2 : fe.covariance.sigma_obs_px2;
   lambda_px2_ = cfg.lambda_px2 >= 0.0 ? cfg.lambda_px2 : fe.covariance.lambda_px2;
@@ -85,7 +83,8 @@ KeyframePoints GaussianMapper::triangulateKeyframe(const StereoFrame& frame, con
   // The colour of a sample is the mean over the stride x stride patch it stands for.
   cv::Mat patch_mean;
   frame.left.convertTo(patch_mean, CV_32F, 1.0 / 255.0);
-  if (cfg_.stride_px > 1) cv::blur(patch_mean, patch_mean, cv::Size(cfg_.stride_px, cfg_.stride_px));
+  if (cfg_.stride_px > 1)
+    cv::blur(patch_mean, patch_mean, cv::Size(cfg_.stride_px, cfg_.stride_px));
   const Mat2 S_obs = Mat2::Identity() * sigma_obs_px2_;
   const Mat3 R_w_c = kf.T_w_c0.rotation();
   for (size_t i = 0; i < st.uv_l.size(); ++i) {

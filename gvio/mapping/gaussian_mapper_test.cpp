@@ -67,9 +67,9 @@ TEST(GaussianMapper, BuildsABoundedMapFromKeyframesAndWritesIt) {
   EXPECT_EQ(st.verify.checked, 3 * grid);
   EXPECT_EQ(st.triangulation.attempted, st.verify.accepted);
   EXPECT_GT(st.triangulation.ok, 0.5 * st.verify.checked);  // a textured room, all in range
-  EXPECT_LE(mapper.map().size(), 3000u);                  // the cap holds
+  EXPECT_LE(mapper.map().size(), 3000u);                    // the cap holds
   EXPECT_GT(mapper.map().droppedEntries(), 0);
-  EXPECT_GT(mapper.map().fusedSamples(), 0);              // keyframes overlap
+  EXPECT_GT(mapper.map().fusedSamples(), 0);  // keyframes overlap
   const std::string ply = (fs::temp_directory_path() / "gvio_mapping_test_map.ply").string();
   mapper.writePly(ply);
   EXPECT_EQ(readGaussianPly(ply).size(), mapper.map().size());
@@ -102,22 +102,24 @@ TEST(MapExperiment, CleanRoomHeldOutQualitySurfaceErrorAndCoverage) {
   if (const char* dir = std::getenv("GVIO_MAPPING_TEST_OUT")) o.out_dir = dir;
   const MapExperimentResult r = runMapExperiment(o);
   const TriangulationCounts& t = r.triangulation;
-  std::printf("verify: checked %d accepted %d invalid %d unc %d epi %d depth %d; triangulation: "
-              "ok %d no_bearing %d dlt %d range %d ill %d\n",
-              r.verify.checked, r.verify.accepted, r.verify.invalid, r.verify.rejected_uncertainty,
-              r.verify.rejected_epipolar, r.verify.rejected_depth, t.ok, t.no_bearing,
-              t.dlt_failed, t.depth_range, t.ill_conditioned);
+  std::printf(
+      "verify: checked %d accepted %d invalid %d unc %d epi %d depth %d; triangulation: "
+      "ok %d no_bearing %d dlt %d range %d ill %d\n",
+      r.verify.checked, r.verify.accepted, r.verify.invalid, r.verify.rejected_uncertainty,
+      r.verify.rejected_epipolar, r.verify.rejected_depth, t.ok, t.no_bearing, t.dlt_failed,
+      t.depth_range, t.ill_conditioned);
   ASSERT_EQ(r.modes.size(), 3u);
   EXPECT_EQ(r.keyframes, 7);
   EXPECT_EQ(r.eval_frames.size(), 3u);
   EXPECT_TRUE(r.has_truth);
   EXPECT_TRUE(r.warnings.empty());
   for (const ModeScore& m : r.modes) {
-    std::printf("%-12s gaussians %zu psnr %.2f ssim %.3f covered %.3f surface mean %.4f median "
-                "%.4f (n %d) coverage %.3f median_d2 %.2f scale95 %.2f\n",
-                m.mode.c_str(), m.gaussians, m.render.mean_psnr, m.render.mean_ssim,
-                m.render.mean_covered, m.surface.mean_m, m.surface.median_m, m.surface.evaluated,
-                m.coverage.inside_95, m.coverage.median_d2, m.coverage.scale_for_95);
+    std::printf(
+        "%-12s gaussians %zu psnr %.2f ssim %.3f covered %.3f surface mean %.4f median "
+        "%.4f (n %d) coverage %.3f median_d2 %.2f scale95 %.2f\n",
+        m.mode.c_str(), m.gaussians, m.render.mean_psnr, m.render.mean_ssim, m.render.mean_covered,
+        m.surface.mean_m, m.surface.median_m, m.surface.evaluated, m.coverage.inside_95,
+        m.coverage.median_d2, m.coverage.scale_for_95);
     EXPECT_EQ(m.render.frames.size(), 3u);
     EXPECT_GT(m.surface.evaluated, 0.5 * m.gaussians);
   }

@@ -24,15 +24,14 @@ bool hostIsLittleEndian() {
 std::vector<std::string> propertyNames() {
   std::vector<std::string> n = {"x", "y", "z", "nx", "ny", "nz", "f_dc_0", "f_dc_1", "f_dc_2"};
   for (int i = 0; i < kPlyRestCoeffs; ++i) n.push_back("f_rest_" + std::to_string(i));
-  for (const char* s : {"opacity", "scale_0", "scale_1", "scale_2", "rot_0", "rot_1", "rot_2",
-                        "rot_3"})
+  for (const char* s :
+       {"opacity", "scale_0", "scale_1", "scale_2", "rot_0", "rot_1", "rot_2", "rot_3"})
     n.push_back(s);
   return n;
 }
 
 int typeSize(const std::string& t) {
-  if (t == "float" || t == "float32" || t == "int" || t == "int32" || t == "uint" ||
-      t == "uint32")
+  if (t == "float" || t == "float32" || t == "int" || t == "int32" || t == "uint" || t == "uint32")
     return 4;
   if (t == "double" || t == "float64") return 8;
   if (t == "uchar" || t == "uint8" || t == "char" || t == "int8") return 1;

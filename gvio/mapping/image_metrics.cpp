@@ -1,17 +1,20 @@
 #include "gvio/mapping/image_metrics.hpp"
 
-#include <opencv2/imgproc.hpp>
 #include <algorithm>
 #include <cmath>
+#include <opencv2/imgproc.hpp>
 #include <stdexcept>
 
 namespace gvio {
 
 cv::Mat toUnitFloat(const cv::Mat& image) {
   cv::Mat f;
-  if (image.type() == CV_8UC1) image.convertTo(f, CV_32F, 1.0 / 255.0);
-  else if (image.type() == CV_32FC1) f = image;
-  else throw std::invalid_argument("image metrics: expected CV_8UC1 or CV_32FC1");
+  if (image.type() == CV_8UC1)
+    image.convertTo(f, CV_32F, 1.0 / 255.0);
+  else if (image.type() == CV_32FC1)
+    f = image;
+  else
+    throw std::invalid_argument("image metrics: expected CV_8UC1 or CV_32FC1");
   return f;
 }
 

@@ -41,8 +41,7 @@ double quantile(std::vector<double> v, double q) {
 
 }  // namespace
 
-bool interpolatePose(const std::vector<StampedPose>& traj, TimeNs t, SE3* T_w_b,
-                     double max_gap_s) {
+bool interpolatePose(const std::vector<StampedPose>& traj, TimeNs t, SE3* T_w_b, double max_gap_s) {
   if (traj.empty() || t < traj.front().t || t > traj.back().t) return false;
   auto it = std::lower_bound(traj.begin(), traj.end(), t,
                              [](const StampedPose& p, TimeNs x) { return p.t < x; });

@@ -3,8 +3,8 @@
 // true surface and calibration of the propagated covariances (fraction of true points inside
 // their 95% ellipsoid), both against the simulator's per-frame true depth (gvio/sim/truth.hpp
 // format, read by the caller).
-#include <opencv2/core.hpp>
 #include <map>
+#include <opencv2/core.hpp>
 #include <string>
 #include <vector>
 

@@ -1,9 +1,9 @@
 #include "gvio/mapping/map_experiment.hpp"
 
-#include <opencv2/imgcodecs.hpp>
 #include <algorithm>
 #include <chrono>
 #include <filesystem>
+#include <opencv2/imgcodecs.hpp>
 #include <set>
 #include <stdexcept>
 
@@ -160,7 +160,8 @@ MapExperimentResult runMapExperiment(const MapExperimentOptions& o) {
   res.has_truth = !truth.empty();
   const TimerRegistry& tm = mapper.timers();
   if (res.keyframes > 0)
-    res.mean_keyframe_ms = tm.get("mapping.dense_stereo").mean_ms + tm.get("mapping.triangulate").mean_ms;
+    res.mean_keyframe_ms =
+        tm.get("mapping.dense_stereo").mean_ms + tm.get("mapping.triangulate").mean_ms;
   res.isotropic_scale_m = o.isotropic_scale_m;
   if (res.isotropic_scale_m <= 0.0 && !footprints.empty()) {
     std::nth_element(footprints.begin(), footprints.begin() + footprints.size() / 2,

@@ -5,8 +5,8 @@
 // each at held-out frames (not keyframes) -- PSNR/SSIM of the rendering against the real left
 // image -- and, where the simulator's true depth exists, the mean distance to the true surface
 // and the 95%-ellipsoid coverage. Also renders a given map at given frames (`gvio render`).
-#include <opencv2/core.hpp>
 #include <functional>
+#include <opencv2/core.hpp>
 #include <string>
 #include <vector>
 
@@ -44,14 +44,14 @@ struct MapExperimentOptions {
   std::string dataset;
   std::string trajectory;  // empty: the dataset's ground truth
   int keyframe_every = 5;
-  int max_frames = 0;      // 0: all frames
-  int max_eval_frames = 8; // held-out frames: midpoints between keyframes, evenly subsampled
-  MappingConfig mapping;   // covariance_mode is overridden per mode
+  int max_frames = 0;       // 0: all frames
+  int max_eval_frames = 8;  // held-out frames: midpoints between keyframes, evenly subsampled
+  MappingConfig mapping;    // covariance_mode is overridden per mode
   FrontendConfig frontend;
   std::vector<std::string> modes = {"uncertainty", "isotropic", "footprint"};
   // Isotropic baseline size; <= 0: the median footprint_k * footprint of the samples.
   double isotropic_scale_m = 0.0;
-  std::string out_dir;     // non-empty: map_<mode>.ply and render PNGs per mode
+  std::string out_dir;  // non-empty: map_<mode>.ply and render PNGs per mode
   // The true left depth of a frame (CV_32F, gvio/sim/truth.hpp), empty Mat if unknown. The
   // caller supplies the simulator's reader (mapping does not depend on gvio/sim).
   std::function<cv::Mat(TimeNs t)> truth_depth;

@@ -19,8 +19,10 @@ void bindMappingConfig(ConfigSchema& s, MappingConfig* c, const std::string& pre
         "lambda of Sigma_pro = Sigma_obs + lambda sigma_hat^2 I (px^2); negative = front-end's");
   s.add(p + "refine_iters", &c->refine_iters, "Gauss-Newton steps after the DLT triangulation");
   s.add(p + "max_sigma_m", &c->max_sigma_m, "drop points whose largest std deviation exceeds this");
-  s.add(p + "max_rel_sigma", &c->max_rel_sigma, "drop points whose largest sigma / depth exceeds this");
-  s.add(p + "max_condition", &c->max_condition, "drop points whose H condition number exceeds this");
+  s.add(p + "max_rel_sigma", &c->max_rel_sigma,
+        "drop points whose largest sigma / depth exceeds this");
+  s.add(p + "max_condition", &c->max_condition,
+        "drop points whose H condition number exceeds this");
   s.addChoice(p + "covariance_mode", &c->covariance_mode, {"uncertainty", "isotropic", "footprint"},
               "Gaussian shape: propagated covariance, fixed spheres, or footprint spheres");
   s.add(p + "fixed_scale_m", &c->fixed_scale_m, "isotropic mode: scale of every Gaussian (m)");

@@ -17,9 +17,9 @@ struct MappingConfig {
   // mapping affords half resolution (1) where tracking uses the preset's quarter (2): the
   // median relative depth error on the simulated room drops from 1.4% to 0.8% (docs/mapping.md).
   int dense_finest_scale = 1;
-  int stride_px = 4;              // grid step of the sampled left pixels
-  int border_px = 4;              // no samples closer than this to the image border
-  double min_depth_m = 0.2;       // depth range of kept points (left camera z)
+  int stride_px = 4;         // grid step of the sampled left pixels
+  int border_px = 4;         // no samples closer than this to the image border
+  double min_depth_m = 0.2;  // depth range of kept points (left camera z)
   double max_depth_m = 12.0;
 
   // Eq. 12 noise: Sigma_obs (left) and Sigma_pro = Sigma_obs + lambda sigma_hat^2 I (right).
@@ -28,27 +28,27 @@ struct MappingConfig {
   double lambda_px2 = -1.0;
   int refine_iters = 2;  // Gauss-Newton steps after DLT (so that H^-1 is the estimate's covariance)
   // Ill-conditioned points (tiny parallax, huge covariance) are dropped.
-  double max_sigma_m = 2.0;        // largest standard deviation (sqrt of max eigenvalue)
-  double max_rel_sigma = 0.3;      // largest sigma / depth
-  double max_condition = 1e10;     // largest condition number of H
+  double max_sigma_m = 2.0;     // largest standard deviation (sqrt of max eigenvalue)
+  double max_rel_sigma = 0.3;   // largest sigma / depth
+  double max_condition = 1e10;  // largest condition number of H
 
   // Gaussian primitives.
   // uncertainty: covariance of eq. 13 (+ footprint), information-weighted fusion;
   // isotropic: fixed-size spheres (fixed_scale_m), equally weighted fusion (the baseline);
   // footprint: spheres sized by the pixel footprint only, equally weighted fusion.
   std::string covariance_mode = "uncertainty";
-  double fixed_scale_m = 0.01;     // isotropic mode: the scale of every Gaussian
+  double fixed_scale_m = 0.01;  // isotropic mode: the scale of every Gaussian
   // Added to the propagated covariance: (footprint_k * stride * z / f)^2 I, the surface patch
   // that one grid sample stands for (0 = the propagated covariance alone).
   double footprint_k = 0.5;
-  double min_scale_m = 0.001;      // scales (sqrt of eigenvalues) are clamped to this range
-  double max_scale_m = 0.05;  // limits the depth-direction needles (docs/mapping.md)
-  double opacity_max = 0.95;       // opacity = opacity_max * (1 - mean sigma_hat), clamped
+  double min_scale_m = 0.001;  // scales (sqrt of eigenvalues) are clamped to this range
+  double max_scale_m = 0.05;   // limits the depth-direction needles (docs/mapping.md)
+  double opacity_max = 0.95;   // opacity = opacity_max * (1 - mean sigma_hat), clamped
   double opacity_min = 0.3;
 
   // Fusion in a voxel hash.
   double voxel_m = 0.02;
-  int max_gaussians = 1000000;     // beyond this the least informative are dropped first
+  int max_gaussians = 1000000;  // beyond this the least informative are dropped first
 
   // Renderer (EWA splatting).
   int tile_px = 16;

@@ -9,20 +9,19 @@ namespace gvio {
 namespace {
 
 struct Splat {
-  float u, v;           // projected mean (px)
-  float a, b, c;        // conic: inverse 2D covariance [a b; b c]
+  float u, v;     // projected mean (px)
+  float a, b, c;  // conic: inverse 2D covariance [a b; b c]
   float opacity;
   float intensity;
   float depth;
-  int x0, y0, x1, y1;   // tile range, inclusive
+  int x0, y0, x1, y1;  // tile range, inclusive
 };
 
 constexpr float kMinTransmittance = 1e-4f;
 constexpr float kMaxAlpha = 0.99f;  // 3DGS: keeps every splat from fully hiding what is behind
 
-bool projectGaussian(const Gaussian& g, const CameraModel& cam, const SE3& T_c_w,
-                     const Mat3& R_c_w, const MappingConfig& cfg, int tiles_x, int tiles_y,
-                     Splat* s) {
+bool projectGaussian(const Gaussian& g, const CameraModel& cam, const SE3& T_c_w, const Mat3& R_c_w,
+                     const MappingConfig& cfg, int tiles_x, int tiles_y, Splat* s) {
   const Vec3 p_c = T_c_w * g.mean;
   if (p_c.z() < cfg.render_near_m) return false;
   Vec2 uv;
@@ -56,9 +55,10 @@ bool projectGaussian(const Gaussian& g, const CameraModel& cam, const SE3& T_c_w
   s->b = static_cast<float>(-cov2(0, 1) / det);
   s->c = static_cast<float>(cov2(0, 0) / det);
   s->opacity = static_cast<float>(g.opacity);
-  s->intensity = static_cast<float>(
-      std::clamp((intensityFromShDc(g.f_dc[0]) + intensityFromShDc(g.f_dc[1]) +
-                  intensityFromShDc(g.f_dc[2])) / 3.0, 0.0, 1.0));
+  s->intensity = static_cast<float>(std::clamp(
+      (intensityFromShDc(g.f_dc[0]) + intensityFromShDc(g.f_dc[1]) + intensityFromShDc(g.f_dc[2])) /
+          3.0,
+      0.0, 1.0));
   s->depth = static_cast<float>(p_c.z());
   s->x0 = std::max(x0, 0);
   s->y0 = std::max(y0, 0);

@@ -14,8 +14,8 @@
 namespace gvio {
 
 struct RenderResult {
-  cv::Mat image;  // CV_32FC1 intensity in [0,1] (colour's mean over the channels)
-  cv::Mat alpha;  // CV_32FC1 accumulated opacity 1 - prod(1 - a_i)
+  cv::Mat image;             // CV_32FC1 intensity in [0,1] (colour's mean over the channels)
+  cv::Mat alpha;             // CV_32FC1 accumulated opacity 1 - prod(1 - a_i)
   int splats = 0;            // Gaussians that reached the image
   int64_t tile_entries = 0;  // (Gaussian, tile) pairs composited
 };

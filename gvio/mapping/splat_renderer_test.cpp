@@ -32,8 +32,8 @@ TEST(SplatRenderer, SingleGaussianRendersToItsAnalyticFootprint) {
   cfg.background = 0.0;
   const SE3 T_w_c(so3::expQuat(Vec3(0.1, -0.2, 0.05)), Vec3(0.3, -0.1, 0.2));
   const Vec3 p_c(0.05, -0.03, 2.0);
-  const Gaussian g = gaussianAt(T_w_c * p_c, Vec3(0.05, 0.15, 0.1),
-                                so3::expQuat(Vec3(0.4, 0.3, -0.6)), 0.8, 0.7);
+  const Gaussian g =
+      gaussianAt(T_w_c * p_c, Vec3(0.05, 0.15, 0.1), so3::expQuat(Vec3(0.4, 0.3, -0.6)), 0.8, 0.7);
   const RenderResult r = SplatRenderer(cfg).render({g}, cam, T_w_c);
   ASSERT_EQ(r.splats, 1);
   // EWA: Sigma_2d = J R_c_w Sigma R_c_w^T J^T + dilation I, evaluated at the pixel centres.
@@ -64,10 +64,10 @@ TEST(SplatRenderer, SingleGaussianRendersToItsAnalyticFootprint) {
 TEST(SplatRenderer, CompositesFrontToBackWhateverTheInputOrder) {
   const PinholeRadtan cam = smallPinhole();
   MappingConfig cfg;
-  const Gaussian near = gaussianAt(Vec3(0, 0, 1.0), Vec3::Constant(0.05), Quat::Identity(), 1.0,
-                                   0.99);
-  const Gaussian far = gaussianAt(Vec3(0, 0, 3.0), Vec3::Constant(0.5), Quat::Identity(), 0.5,
-                                  0.99);
+  const Gaussian near =
+      gaussianAt(Vec3(0, 0, 1.0), Vec3::Constant(0.05), Quat::Identity(), 1.0, 0.99);
+  const Gaussian far =
+      gaussianAt(Vec3(0, 0, 3.0), Vec3::Constant(0.5), Quat::Identity(), 0.5, 0.99);
   for (const auto& list : {std::vector<Gaussian>{near, far}, std::vector<Gaussian>{far, near}}) {
     const RenderResult r = SplatRenderer(cfg).render(list, cam, SE3());
     // Centre: the white near splat (alpha ~0.96) hides the gray far one; in the wrong order
@@ -98,16 +98,17 @@ TEST(SplatRenderer, CentreFollowsTheDistortedProjection) {
   EXPECT_LE(std::abs(peak.y - uv.y()), 0.5 + 1e-9);
   // Behind the camera, nearer than the near plane, or far outside the frustum: nothing.
   for (const Vec3& p : {Vec3(0, 0, 0.1), Vec3(3.0, 0, 1.0)})
-    EXPECT_EQ(SplatRenderer(cfg).render({gaussianAt(p, Vec3::Constant(0.1), Quat::Identity(), 1.0,
-                                                    0.9)},
-                                        cam, SE3())
-                  .splats,
-              0);
-  EXPECT_EQ(SplatRenderer(cfg).render({gaussianAt(Vec3(0, 0, -2), Vec3::Constant(0.1),
-                                                  Quat::Identity(), 1.0, 0.9)},
-                                      cam, SE3())
-                .splats,
-            0);
+    EXPECT_EQ(
+        SplatRenderer(cfg)
+            .render({gaussianAt(p, Vec3::Constant(0.1), Quat::Identity(), 1.0, 0.9)}, cam, SE3())
+            .splats,
+        0);
+  EXPECT_EQ(
+      SplatRenderer(cfg)
+          .render({gaussianAt(Vec3(0, 0, -2), Vec3::Constant(0.1), Quat::Identity(), 1.0, 0.9)},
+                  cam, SE3())
+          .splats,
+      0);
 }
 
 TEST(ImageMetrics, PsnrAndSsimOnKnownCases) {

@@ -27,8 +27,8 @@ bool triangulateDlt(const SE3& T_c1_c0, const Vec3& z_l, const Vec3& z_r, Vec3* 
   return true;
 }
 
-bool stereoPointInformation(const StereoCalibration& calib, const Vec3& p_c0,
-                            const Mat2& sigma_obs, const Mat2& sigma_pro, Mat3* H) {
+bool stereoPointInformation(const StereoCalibration& calib, const Vec3& p_c0, const Mat2& sigma_obs,
+                            const Mat2& sigma_pro, Mat3* H) {
   const SE3 T_c1_c0 = calib.T_c1_c0();
   Vec2 uv;
   Mat23 J_l, J_pi_r;
@@ -98,18 +98,29 @@ TriangulationStatus triangulateStereo(const StereoCalibration& calib, const Vec2
     return TriangulationStatus::kIllConditioned;
   out->p_c0 = p;
   out->H_c0 = H;
-  out->cov_c0 = eig.eigenvectors() * ev.cwiseInverse().asDiagonal() * eig.eigenvectors().transpose();
+  out->cov_c0 =
+      eig.eigenvectors() * ev.cwiseInverse().asDiagonal() * eig.eigenvectors().transpose();
   return TriangulationStatus::kOk;
 }
 
 void TriangulationCounts::add(TriangulationStatus s) {
   ++attempted;
   switch (s) {
-    case TriangulationStatus::kOk: ++ok; break;
-    case TriangulationStatus::kNoBearing: ++no_bearing; break;
-    case TriangulationStatus::kDltFailed: ++dlt_failed; break;
-    case TriangulationStatus::kDepthRange: ++depth_range; break;
-    case TriangulationStatus::kIllConditioned: ++ill_conditioned; break;
+    case TriangulationStatus::kOk:
+      ++ok;
+      break;
+    case TriangulationStatus::kNoBearing:
+      ++no_bearing;
+      break;
+    case TriangulationStatus::kDltFailed:
+      ++dlt_failed;
+      break;
+    case TriangulationStatus::kDepthRange:
+      ++depth_range;
+      break;
+    case TriangulationStatus::kIllConditioned:
+      ++ill_conditioned;
+      break;
   }
 }
 

@@ -19,8 +19,8 @@ namespace gvio {
 bool triangulateDlt(const SE3& T_c1_c0, const Vec3& z_l, const Vec3& z_r, Vec3* p_c0);
 
 // Eq. 12 at p_c0. False if the point does not project into either camera model's domain.
-bool stereoPointInformation(const StereoCalibration& calib, const Vec3& p_c0,
-                            const Mat2& sigma_obs, const Mat2& sigma_pro, Mat3* H);
+bool stereoPointInformation(const StereoCalibration& calib, const Vec3& p_c0, const Mat2& sigma_obs,
+                            const Mat2& sigma_pro, Mat3* H);
 
 // Eq. 13: world covariance from the left-camera information and the camera orientation.
 Mat3 worldCovariance(const Mat3& H_c, const Mat3& R_w_c);
