@@ -2,6 +2,7 @@
 #include "gvio/mapping/gaussian_mapper.hpp"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cstdio>
 #include <cstdlib>
@@ -22,7 +23,8 @@ namespace fs = std::filesystem;
 // A clean 1.2 s room sequence with depth truth, simulated once for the whole binary.
 const std::string& cleanRoom() {
   static const std::string dir = [] {
-    const fs::path d = fs::temp_directory_path() / "gvio_mapping_test_room";
+    const fs::path d = fs::temp_directory_path() /
+                        ("gvio_mapping_test_room_" + std::to_string(::getpid()));  // per process: ctest -j
     fs::remove_all(d);
     sim::SimOptions o;
     o.out_dir = d.string();
@@ -70,7 +72,8 @@ TEST(GaussianMapper, BuildsABoundedMapFromKeyframesAndWritesIt) {
   EXPECT_LE(mapper.map().size(), 3000u);                    // the cap holds
   EXPECT_GT(mapper.map().droppedEntries(), 0);
   EXPECT_GT(mapper.map().fusedSamples(), 0);  // keyframes overlap
-  const std::string ply = (fs::temp_directory_path() / "gvio_mapping_test_map.ply").string();
+  const std::string ply = (fs::temp_directory_path() /
+                           ("gvio_mapping_test_map_" + std::to_string(::getpid()) + ".ply")).string();
   mapper.writePly(ply);
   EXPECT_EQ(readGaussianPly(ply).size(), mapper.map().size());
   fs::remove(ply);
