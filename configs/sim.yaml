@@ -95,8 +95,8 @@ backend:
     max_gap_s: 0.02  # largest gap between the last IMU sample and a frame that is bridged (s)
   init:
     standstill_window_s: 0.5  # IMU history tested for standstill (s)
-    standstill_max_gyro_std: 0.01  # standstill when every gyro axis' std is below this (rad/s)
-    standstill_max_accel_std: 0.1  # standstill when every accel axis' std is below this (m/s^2)
+    standstill_max_gyro_std: 0.1  # standstill when every gyro axis' std is below this (rad/s)
+    standstill_max_accel_std: 1.0  # standstill when every accel axis' std is below this (m/s^2)
     moving_frames: 10  # frames used by the visual-inertial alignment of a moving start
     min_motion_px: 2.0  # mean feature motion over the init frames separating a static from a moving start (px)
     min_features: 20  # stereo features a frame needs to take part in initialization

@@ -39,8 +39,12 @@ struct BackendConfig {
   double max_imu_gap_s = 0.02;
   // Initializer.
   double init_standstill_window_s = 0.5;
-  double init_standstill_max_gyro_std = 0.01;   // rad/s
-  double init_standstill_max_accel_std = 0.1;  // m/s^2
+  // Standing still = static images AND IMU std below these. Real EuRoC MAVs vibrate on the
+  // floor with rotors spinning: V1_01's first 4.7 s show gyro std up to 0.043 rad/s and
+  // accel std up to 0.58 m/s^2, so tight IMU thresholds never fire there; the image test
+  // (init_min_motion_px) is what tells standing from moving.
+  double init_standstill_max_gyro_std = 0.1;   // rad/s
+  double init_standstill_max_accel_std = 1.0;  // m/s^2
   int init_moving_frames = 10;
   double init_min_motion_px = 2.0;  // below: image static (standstill), above: moving start
   int init_min_features = 20;

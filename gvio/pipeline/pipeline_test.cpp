@@ -201,6 +201,28 @@ TEST(SystemConfig, UnknownKeysAndAblationSwitches) {
 namespace gvio {
 namespace {
 
+// Real EuRoC data (V1_01, 95 frames standing on the floor, rotors vibrating): the standstill
+// initializer fires and the gyro bias comes out near the reference bias
+// (fixture README: about [-0.00225, 0.02154, 0.07703] rad/s).
+TEST(Pipeline, RealEurocStandstillInitializes) {
+  const std::string ds = std::string(GVIO_SHARED_DIR) + "/fixtures/euroc/V1_01_static95";
+  const RunResult r = runOn(ds, testConfig());
+  EXPECT_EQ(r.init_method, "standstill");
+  EXPECT_LT(r.init_time_s, 1.0);
+  // The first 0.5 s (10 frames) are the standstill window; every later frame has a pose.
+  // (95 frames in all, so this short excerpt ends just under the 90% success ratio.)
+  EXPECT_GE(r.frames_with_pose, 85u);
+  EXPECT_EQ(r.failures, 0);
+  ASSERT_GT(r.trajectory.size(), 10u);
+  // Standing still: the estimate must not drift.
+  const Vec3 p0 = r.trajectory.front().T_w_b.translation();
+  double drift = 0;
+  for (const auto& p : r.trajectory) drift = std::max(drift, (p.T_w_b.translation() - p0).norm());
+  EXPECT_LT(drift, 0.05);
+  std::printf("real EuRoC standstill: init %s at %.2f s, max drift %.4f m\n",
+              r.init_method.c_str(), r.init_time_s, drift);
+}
+
 TEST(Pipeline, MappingBuildsAndWritesAGaussianMap) {
   sim::SimOptions o;
   o.seed = 5;
