@@ -142,6 +142,63 @@ class StoppingReader : public DatasetReader {
   std::atomic<bool>* stop_;
 };
 
+// Drops every event (frames and IMU) in [t_from, t_to): a sensor dropout.
+class GapReader : public DatasetReader {
+ public:
+  GapReader(const std::string& ds, double from_s, double to_s) : inner_(ds) {
+    DatasetEvent e;
+    EurocReader probe(ds);
+    while (probe.next(&e) && e.type != DatasetEvent::Type::kFrame) {
+    }
+    from_ = e.frame.t + secToNs(from_s);
+    to_ = e.frame.t + secToNs(to_s);
+  }
+  bool next(DatasetEvent* e) override {
+    while (inner_.next(e)) {
+      const TimeNs t = e->type == DatasetEvent::Type::kFrame ? e->frame.t : e->imu.t;
+      if (t < from_ || t >= to_) return true;
+    }
+    return false;
+  }
+  const RigCalibration& calibration() const override { return inner_.calibration(); }
+  size_t numFrames() const override { return inner_.numFrames(); }
+  std::optional<std::string> groundTruthPath() const override { return inner_.groundTruthPath(); }
+  std::vector<std::string> warnings() const override { return inner_.warnings(); }
+  std::string name() const override { return inner_.name(); }
+
+ private:
+  EurocReader inner_;
+  TimeNs from_ = 0, to_ = 0;
+};
+
+// A 1 s dropout in the middle of the flight: the estimator restarts in a new segment,
+// the report counts it, and the trajectory goes on after the gap, attached to the old one.
+TEST(Pipeline, RecoversFromASensorDropoutInANewSegment) {
+  sim::SimOptions o;
+  o.seed = 5;
+  o.duration_s = 6.0;
+  const std::string ds = ensureSequence("room_clean_6s_seed5", o);
+  GapReader reader(ds, 3.0, 4.0);
+  Runner runner(testConfig(), reader.calibration());
+  const RunResult r = runner.run(reader);
+  EXPECT_GE(r.failures, 1);
+  EXPECT_EQ(r.segments, r.failures + 1);
+  ASSERT_FALSE(r.failure_reasons.empty());
+  EXPECT_NE(r.failure_reasons[0].find("gap"), std::string::npos) << r.failure_reasons[0];
+  ASSERT_FALSE(r.trajectory.empty());
+  const TimeNs t_gap_end = r.trajectory.front().t + secToNs(4.0);
+  size_t after = 0;
+  for (const auto& p : r.trajectory) after += p.t > t_gap_end ? 1 : 0;
+  EXPECT_GT(after, 10u) << "no poses after the dropout";
+  // The stitched trajectory stays near the truth. The new segment is attached at the last
+  // good pose, so the motion during the unobserved second (~1 m here) shows up as a jump:
+  // measured 0.445 m RMSE over the whole run.
+  const AteResult ate = ateOf(ds, r);
+  EXPECT_LT(ate.trans_m.rmse, 1.0);
+  std::printf("dropout: %d restart(s) (%s), %zu poses after the gap, ATE %.3f m\n", r.failures,
+              r.failure_reasons[0].c_str(), after, ate.trans_m.rmse);
+}
+
 TEST(Pipeline, InterruptedRunWritesValidPartialOutputs) {
   sim::SimOptions o;
   o.seed = 5;
