@@ -120,32 +120,41 @@ TEST(Pipeline, HeavilyDegradedSequenceCompletesAndReportsStatus) {
               r.frames_total, r.failures, int(r.success));
 }
 
-// Stops after `stop_after` frames, like Ctrl-C would.
-class StoppingReader : public DatasetReader {
+// A reader that forwards everything to an EurocReader; tests override next().
+class ForwardingReader : public DatasetReader {
  public:
-  StoppingReader(const std::string& ds, int stop_after, std::atomic<bool>* stop)
-      : inner_(ds), stop_after_(stop_after), stop_(stop) {}
-  bool next(DatasetEvent* e) override {
-    const bool ok = inner_.next(e);
-    if (ok && e->type == DatasetEvent::Type::kFrame && ++frames_ > stop_after_) stop_->store(true);
-    return ok;
-  }
+  explicit ForwardingReader(const std::string& ds) : inner_(ds) {}
+  bool next(DatasetEvent* e) override { return inner_.next(e); }
   const RigCalibration& calibration() const override { return inner_.calibration(); }
   size_t numFrames() const override { return inner_.numFrames(); }
   std::optional<std::string> groundTruthPath() const override { return inner_.groundTruthPath(); }
   std::vector<std::string> warnings() const override { return inner_.warnings(); }
   std::string name() const override { return inner_.name(); }
 
- private:
+ protected:
   EurocReader inner_;
+};
+
+// Stops after `stop_after` frames, like Ctrl-C would.
+class StoppingReader : public ForwardingReader {
+ public:
+  StoppingReader(const std::string& ds, int stop_after, std::atomic<bool>* stop)
+      : ForwardingReader(ds), stop_after_(stop_after), stop_(stop) {}
+  bool next(DatasetEvent* e) override {
+    const bool ok = inner_.next(e);
+    if (ok && e->type == DatasetEvent::Type::kFrame && ++frames_ > stop_after_) stop_->store(true);
+    return ok;
+  }
+
+ private:
   int stop_after_, frames_ = 0;
   std::atomic<bool>* stop_;
 };
 
 // Drops every event (frames and IMU) in [t_from, t_to): a sensor dropout.
-class GapReader : public DatasetReader {
+class GapReader : public ForwardingReader {
  public:
-  GapReader(const std::string& ds, double from_s, double to_s) : inner_(ds) {
+  GapReader(const std::string& ds, double from_s, double to_s) : ForwardingReader(ds) {
     DatasetEvent e;
     EurocReader probe(ds);
     while (probe.next(&e) && e.type != DatasetEvent::Type::kFrame) {
@@ -160,14 +169,8 @@ class GapReader : public DatasetReader {
     }
     return false;
   }
-  const RigCalibration& calibration() const override { return inner_.calibration(); }
-  size_t numFrames() const override { return inner_.numFrames(); }
-  std::optional<std::string> groundTruthPath() const override { return inner_.groundTruthPath(); }
-  std::vector<std::string> warnings() const override { return inner_.warnings(); }
-  std::string name() const override { return inner_.name(); }
 
  private:
-  EurocReader inner_;
   TimeNs from_ = 0, to_ = 0;
 };
 
