@@ -194,7 +194,8 @@ TEST(Pipeline, RecoversFromASensorDropoutInANewSegment) {
   for (const auto& p : r.trajectory) after += p.t > t_gap_end ? 1 : 0;
   EXPECT_GT(after, 10u) << "no poses after the dropout";
   // The stitched trajectory stays near the truth. The new segment is attached at the last
-  // good pose, so the motion during the unobserved second (~1 m here) shows up as a jump:
+  // good pose, so the motion during the unobserved second (ground truth: 0.79 m displacement,
+  // 0.89 m path) shows up as a jump:
   // measured 0.445 m RMSE over the whole run.
   const AteResult ate = ateOf(ds, r);
   EXPECT_LT(ate.trans_m.rmse, 1.0);
