@@ -207,11 +207,13 @@ void writeEurocCameraYaml(const std::string& path, const CameraModel& cam, const
     << ", " << cam.height() << "]\n";
   o << std::setprecision(12);
   const bool kb = cam.type() == "kannala-brandt";
-  o << "camera_model: pinhole\nintrinsics: [" << p[0] << ", " << p[1] << ", " << p[2] << ", "
-    << p[3] << "] #fu, fv, cu, cv\n";
-  o << "distortion_model: " << (kb ? "equidistant" : "radial-tangential") << "\n";
-  o << "distortion_coefficients: [" << p[4] << ", " << p[5] << ", " << p[6] << ", " << p[7]
-    << "]\n\n";
+  const bool ds = cam.type() == "double-sphere";
+  o << "camera_model: " << (ds ? "double-sphere" : "pinhole") << "\nintrinsics: [" << p[0]
+    << ", " << p[1] << ", " << p[2] << ", " << p[3] << "] #fu, fv, cu, cv\n";
+  o << "distortion_model: " << (ds ? "none" : kb ? "equidistant" : "radial-tangential") << "\n";
+  o << "distortion_coefficients: [";
+  for (size_t i = 4; i < p.size(); ++i) o << (i > 4 ? ", " : "") << p[i];
+  o << "]" << (ds ? " # xi, alpha" : "") << "\n\n";
 }
 
 void writeEurocImuYaml(const std::string& path, const ImuCalibration& imu) {

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <unistd.h>
 
 namespace gvio {
 namespace {
@@ -89,6 +90,35 @@ TEST(Calibration, WriteReadRoundTrip) {
   for (int i = 0; i < 8; ++i)
     EXPECT_NEAR(back.stereo.camera(1).params()[i], rig.stereo.camera(1).params()[i], 1e-9);
   EXPECT_NEAR(back.imu.accel_noise_density, rig.imu.accel_noise_density, 1e-12);
+  std::filesystem::remove_all(dir);
+}
+
+// Kalibr's double-sphere camchain ("ds", intrinsics xi alpha fu fv pu pv) reads, and the
+// EuRoC-style writer round-trips the model.
+TEST(Calibration, DoubleSphereKalibrAndSensorYaml) {
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("gvio_calib_ds_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const std::string chain = (dir / "camchain.yaml").string();
+  std::ofstream out(chain);
+  for (int i = 0; i < 2; ++i) {
+    out << "cam" << i << ":\n  camera_model: ds\n  distortion_model: none\n"
+        << "  distortion_coeffs: []\n  intrinsics: [-0.17213, 0.59312, 158.286, 158.274, 254.961, "
+           "256.889]\n  resolution: [512, 512]\n  T_cam_imu:\n  - [1, 0, 0, "
+        << (i == 0 ? "0.05" : "-0.05") << "]\n  - [0, 1, 0, 0]\n  - [0, 0, 1, 0]\n  - [0, 0, 0, 1]\n";
+  }
+  out.close();
+  const StereoCalibration st = readKalibrCamchain(chain);
+  ASSERT_EQ(st.camera(0).type(), "double-sphere");
+  EXPECT_EQ(st.camera(0).params(),
+            (std::vector<double>{158.286, 158.274, 254.961, 256.889, -0.17213, 0.59312}));
+  EXPECT_NEAR(st.baseline(), 0.1, 1e-12);
+  const std::string yaml = (dir / "sensor.yaml").string();
+  writeEurocCameraYaml(yaml, st.camera(1), st.T_b_c(1), 20, "ds");
+  SE3 T;
+  const auto back = readEurocCameraYaml(yaml, &T);
+  EXPECT_EQ(back->type(), "double-sphere");
+  for (int i = 0; i < 6; ++i) EXPECT_NEAR(back->params()[i], st.camera(1).params()[i], 1e-9);
   std::filesystem::remove_all(dir);
 }
 

@@ -178,6 +178,66 @@ bool KannalaBrandt::unproject(const Vec2& uv, Vec3* bearing) const {
   return true;
 }
 
+// ---------------------------------------------------------------- double sphere
+
+DoubleSphere::DoubleSphere(int w, int h, const std::vector<double>& k,
+                           const std::vector<double>& d)
+    : CameraModel(w, h) {
+  requireIntrinsics(k);
+  if (d.size() != 2) throw std::invalid_argument("double sphere needs the two values xi alpha");
+  fx_ = k[0], fy_ = k[1], cx_ = k[2], cy_ = k[3];
+  xi_ = d[0], alpha_ = d[1];
+  if (!(alpha_ > 0.0 && alpha_ <= 1.0) || !std::isfinite(xi_))
+    throw std::invalid_argument("double sphere alpha must be in (0, 1] and xi finite");
+  // Paper eq. 43-45: w1 = alpha/(1-alpha) for alpha <= 0.5, else (1-alpha)/alpha.
+  const double w1 = alpha_ <= 0.5 ? alpha_ / (1.0 - alpha_) : (1.0 - alpha_) / alpha_;
+  w2_ = (w1 + xi_) / std::sqrt(2.0 * w1 * xi_ + xi_ * xi_ + 1.0);
+}
+
+std::vector<double> DoubleSphere::params() const { return {fx_, fy_, cx_, cy_, xi_, alpha_}; }
+
+bool DoubleSphere::project(const Vec3& p, Vec2* uv, Mat23* J) const {
+  const double x = p.x(), y = p.y(), z = p.z();
+  const double r2 = x * x + y * y;
+  const double d1 = std::sqrt(r2 + z * z);
+  if (d1 < kMinDepth || z <= -w2_ * d1) return false;
+  const double k = xi_ * d1 + z;
+  const double d2 = std::sqrt(r2 + k * k);
+  const double den = alpha_ * d2 + (1.0 - alpha_) * k;
+  if (den < 1e-12 * d1) return false;
+  const double iden = 1.0 / den;
+  *uv = Vec2(fx_ * x * iden + cx_, fy_ * y * iden + cy_);
+  if (J) {
+    const Vec3 dk = xi_ * p / d1 + Vec3(0, 0, 1);
+    const Vec3 dd2 = (Vec3(x, y, 0) + k * dk) / d2;
+    const Vec3 dden = alpha_ * dd2 + (1.0 - alpha_) * dk;
+    J->row(0) = -fx_ * x * iden * iden * dden.transpose();
+    J->row(1) = -fy_ * y * iden * iden * dden.transpose();
+    (*J)(0, 0) += fx_ * iden;
+    (*J)(1, 1) += fy_ * iden;
+  }
+  return true;
+}
+
+bool DoubleSphere::unproject(const Vec2& uv, Vec3* bearing) const {
+  const double mx = (uv.x() - cx_) / fx_, my = (uv.y() - cy_) / fy_;
+  const double r2 = mx * mx + my * my;
+  if (alpha_ > 0.5 && r2 > 1.0 / (2.0 * alpha_ - 1.0)) return false;
+  const double s = 1.0 - (2.0 * alpha_ - 1.0) * r2;
+  if (s < 0.0) return false;
+  const double mz = (1.0 - alpha_ * alpha_ * r2) / (alpha_ * std::sqrt(s) + 1.0 - alpha_);
+  const double q = mz * mz + (1.0 - xi_ * xi_) * r2;
+  if (q < 0.0) return false;
+  const double f = (mz * xi_ + std::sqrt(q)) / (mz * mz + r2);
+  const Vec3 b(f * mx, f * my, f * mz - xi_);
+  if (!b.allFinite() || b.norm() < 1e-9) return false;
+  *bearing = b.normalized();
+  // Pixels outside the model's image (the inverse lands where project() would refuse) are
+  // not a valid ray of this camera.
+  Vec2 back;
+  return project(*bearing, &back) && (back - uv).norm() < 1e-6 * (1.0 + uv.norm());
+}
+
 std::unique_ptr<CameraModel> makeCamera(const std::string& camera_model,
                                         const std::string& distortion_model, int width,
                                         int height, const std::vector<double>& intrinsics,
@@ -193,6 +253,17 @@ std::unique_ptr<CameraModel> makeCamera(const std::string& camera_model,
   if ((camera_model == "pinhole" && distortion_model == "equidistant") ||
       camera_model == "kannala-brandt" || camera_model == "kb4") {
     return std::make_unique<KannalaBrandt>(width, height, intrinsics, distortion);
+  }
+  if (camera_model == "ds") {
+    // Kalibr: intrinsics [xi alpha fu fv pu pv].
+    if (intrinsics.size() != 6)
+      throw std::invalid_argument("Kalibr 'ds' intrinsics must be [xi, alpha, fu, fv, pu, pv]");
+    return std::make_unique<DoubleSphere>(
+        width, height, std::vector<double>(intrinsics.begin() + 2, intrinsics.end()),
+        std::vector<double>{intrinsics[0], intrinsics[1]});
+  }
+  if (camera_model == "double-sphere") {
+    return std::make_unique<DoubleSphere>(width, height, intrinsics, distortion);
   }
   throw std::invalid_argument("unsupported camera model '" + camera_model + "' with distortion '" +
                               distortion_model + "'");

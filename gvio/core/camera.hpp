@@ -85,8 +85,35 @@ class KannalaBrandt final : public CameraModel {
   double fx_, fy_, cx_, cy_, k_[4];
 };
 
+// Double sphere (Usenko, Demmel, Cremers, 3DV 2018; BASALT's "ds"): fx fy cx cy, xi, alpha.
+// A point is projected through two unit spheres offset by xi along z, then a pinhole shifted
+// by alpha/(1-alpha). Both directions are closed-form; the valid domain (z > -w2 |p| and,
+// for alpha > 0.5, r^2 <= 1/(2 alpha - 1)) is checked, so a point outside it is rejected
+// rather than projected onto a wrong pixel.
+class DoubleSphere final : public CameraModel {
+ public:
+  // intrinsics = fx fy cx cy; distortion = xi alpha (alpha in (0, 1]).
+  DoubleSphere(int w, int h, const std::vector<double>& intrinsics,
+               const std::vector<double>& distortion);
+  bool project(const Vec3& p_c, Vec2* uv, Mat23* J = nullptr) const override;
+  bool unproject(const Vec2& uv, Vec3* bearing) const override;
+  std::string type() const override { return "double-sphere"; }
+  std::vector<double> params() const override;  // fx fy cx cy xi alpha
+  std::unique_ptr<CameraModel> clone() const override {
+    return std::make_unique<DoubleSphere>(*this);
+  }
+  double xi() const { return xi_; }
+  double alpha() const { return alpha_; }
+
+ private:
+  double fx_, fy_, cx_, cy_, xi_, alpha_;
+  double w2_;  // projection is valid for z > -w2 |p|
+};
+
 // Builds a model from Kalibr/EuRoC names: camera_model "pinhole" with distortion_model
-// "radtan" (or "none"), or "pinhole"+"equidistant" / "kannala-brandt". Throws
+// "radtan" (or "none"), or "pinhole"+"equidistant" / "kannala-brandt", or double sphere:
+// Kalibr's "ds" (intrinsics in Kalibr's order xi alpha fu fv pu pv, distortion "none") or
+// "double-sphere" (intrinsics fx fy cx cy, distortion xi alpha). Throws
 // std::invalid_argument naming the unsupported combination.
 std::unique_ptr<CameraModel> makeCamera(const std::string& camera_model,
                                         const std::string& distortion_model, int width,

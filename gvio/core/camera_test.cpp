@@ -20,6 +20,14 @@ std::vector<std::unique_ptr<CameraModel>> testCameras() {
                           0.00020293673591811182}));
   cams.push_back(std::make_unique<PinholeRadtan>(640, 480, std::vector<double>{500, 500, 320, 240},
                                                  std::vector<double>{}));
+  // TUM-VI cam0 as BASALT's double-sphere calibration gives it (tumvi_512_ds_calib.json,
+  // rounded): alpha > 0.5, so the unprojection domain is bounded (r^2 <= 1/(2 alpha - 1)).
+  cams.push_back(std::make_unique<DoubleSphere>(512, 512,
+                                                std::vector<double>{158.286, 158.274, 254.961, 256.889},
+                                                std::vector<double>{-0.17213, 0.59312}));
+  // A wide (about 200 degree) double sphere with alpha < 0.5 and xi > 0.
+  cams.push_back(std::make_unique<DoubleSphere>(640, 480, std::vector<double>{150, 150, 320, 240},
+                                                std::vector<double>{0.5, 0.3}));
   return cams;
 }
 
@@ -101,7 +109,38 @@ TEST(Camera, UnprojectReportsNonConvergence) {
   EXPECT_TRUE(cam.project(Vec3(0.5, 0, 1), &uv));
 }
 
+TEST(Camera, DoubleSphereKnownValuesAndDomain) {
+  // xi = 0, alpha = 0.5: d2 = |p|, den = (|p| + z) / 2, i.e. a stereographic-like map.
+  DoubleSphere ds(100, 100, {10, 10, 50, 50}, {0.0, 0.5});
+  Vec2 uv;
+  ASSERT_TRUE(ds.project(Vec3(3, 0, 4), &uv));
+  EXPECT_NEAR(uv.x(), 50 + 10 * 3.0 / 4.5, 1e-12);
+  EXPECT_NEAR(uv.y(), 50, 1e-12);
+  // On the optical axis the model is a pinhole with focal f: u = cx + f x / z near the axis.
+  ASSERT_TRUE(ds.project(Vec3(1e-7, 0, 1), &uv));
+  EXPECT_NEAR((uv.x() - 50) / 1e-7, 10.0, 1e-6);
+  // alpha > 0.5 bounds the image: a normalized radius beyond 1/sqrt(2 alpha - 1) has no ray.
+  DoubleSphere bounded(1000, 1000, {100, 100, 500, 500}, {0.0, 0.75});
+  Vec3 f;
+  EXPECT_TRUE(bounded.unproject(Vec2(500 + 100 * 1.3, 500), &f));   // r^2 = 1.69 < 2
+  EXPECT_FALSE(bounded.unproject(Vec2(500 + 100 * 1.5, 500), &f));  // r^2 = 2.25 > 2
+  // Points far behind the camera (z <= -w2 |p|) are refused, not folded onto the image.
+  DoubleSphere wide(640, 480, {150, 150, 320, 240}, {0.5, 0.3});
+  EXPECT_FALSE(wide.project(Vec3(0.01, 0, -1), &uv));
+  EXPECT_TRUE(wide.project(Vec3(1, 0, -0.1), &uv));  // 95.7 degrees off axis: in view
+  EXPECT_THROW(DoubleSphere(10, 10, {1, 1, 5, 5}, {0.1, 0.0}), std::invalid_argument);
+  EXPECT_THROW(DoubleSphere(10, 10, {1, 1, 5, 5}, {0.1, 1.5}), std::invalid_argument);
+  EXPECT_THROW(DoubleSphere(10, 10, {1, 1, 5, 5}, {0.1}), std::invalid_argument);
+}
+
 TEST(Camera, FactoryNamesAndErrors) {
+  // Kalibr's "ds" orders intrinsics xi alpha fu fv pu pv.
+  const auto ds = makeCamera("ds", "none", 512, 512, {-0.17, 0.59, 158, 157, 254, 256}, {});
+  EXPECT_EQ(ds->type(), "double-sphere");
+  EXPECT_EQ(ds->params(), (std::vector<double>{158, 157, 254, 256, -0.17, 0.59}));
+  EXPECT_EQ(makeCamera("double-sphere", "", 512, 512, {158, 157, 254, 256}, {-0.17, 0.59})->params(),
+            ds->params());
+  EXPECT_THROW(makeCamera("ds", "none", 10, 10, {1, 1, 5, 5}, {}), std::invalid_argument);
   EXPECT_EQ(makeCamera("pinhole", "radtan", 10, 10, {1, 1, 5, 5}, {0, 0, 0, 0})->type(),
             "pinhole-radtan");
   EXPECT_EQ(makeCamera("pinhole", "equidistant", 10, 10, {1, 1, 5, 5}, {0, 0, 0, 0})->type(),
