@@ -9,6 +9,8 @@ packages=(
   libeigen3-dev libopencv-dev libceres-dev libyaml-cpp-dev libcli11-dev
   nlohmann-json3-dev libspdlog-dev libfmt-dev libtbb-dev
   libgtest-dev libgmock-dev libbenchmark-dev
+  # ROS 1 bags (VIODE): gvio/io/rosbag_io.cpp; without them the bag reader is not built.
+  librosbag-storage-dev libsensor-msgs-dev libnav-msgs-dev
 )
 if [ "${GVIO_WITH_TORCH:-0}" = "1" ]; then
   packages+=(libtorch-dev)
