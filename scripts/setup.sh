@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Installs, only when missing, the Debian packages gvio needs. Idempotent and quiet when all
 # is present; runs `apt-get update` once, and only when something has to be installed.
-# Set GVIO_WITH_TORCH=1 to also install LibTorch (needed only by gvio/learned).
+# LibTorch (libtorch-dev) is for gvio/learned (SEA-RAFT); GVIO_WITH_TORCH=0 skips it.
 set -euo pipefail
 
 packages=(
@@ -12,7 +12,7 @@ packages=(
   # ROS 1 bags (VIODE): gvio/io/rosbag_io.cpp; without them the bag reader is not built.
   librosbag-storage-dev libsensor-msgs-dev libnav-msgs-dev
 )
-if [ "${GVIO_WITH_TORCH:-0}" = "1" ]; then
+if [ "${GVIO_WITH_TORCH:-1}" = "1" ]; then
   packages+=(libtorch-dev)
 fi
 

@@ -40,18 +40,26 @@ FrontendStats& FrontendStats::operator+=(const FrontendStats& o) {
 }
 
 Frontend::Frontend(const FrontendConfig& cfg, const StereoCalibration& calib,
-                   std::unique_ptr<StereoMatcher> matcher)
+                   std::unique_ptr<StereoMatcher> matcher,
+                   std::unique_ptr<DenseFlow> temporal_flow)
     : cfg_(cfg),
       calib_(calib),
       detector_(cfg.detector),
       matcher_(matcher ? std::move(matcher) : makeStereoMatcher(cfg.stereo.matcher, cfg, calib)),
       verifier_(cfg.verifier, calib) {
   R_c1_c0_ = calib_.T_c1_c0().rotation();
-  if (cfg_.temporal.tracker == "dense") {
-    temporal_flow_ = std::make_unique<DisFlow>(cfg_.dense);
-  } else if (cfg_.temporal.tracker != "klt") {
-    throw std::invalid_argument("frontend.temporal.tracker: unknown tracker '" +
-                                cfg_.temporal.tracker + "' (expected klt or dense)");
+  const std::string& tt = cfg_.temporal.tracker;
+  if (tt == "dense") {
+    temporal_flow_ = temporal_flow ? std::move(temporal_flow) : std::make_unique<DisFlow>(cfg_.dense);
+  } else if (tt == "searaft") {
+    if (!temporal_flow)
+      throw std::runtime_error(
+          "frontend.temporal.tracker=searaft: the SEA-RAFT flow is not available (gvio/learned "
+          "not built with LibTorch, or no weights); use klt or dense");
+    temporal_flow_ = std::move(temporal_flow);
+  } else if (tt != "klt") {
+    throw std::invalid_argument("frontend.temporal.tracker: unknown tracker '" + tt +
+                                "' (expected klt, dense or searaft)");
   }
 }
 

@@ -60,8 +60,11 @@ class Frontend {
  public:
   // `matcher` overrides the one cfg.stereo.matcher names (e.g. the pipeline's SEA-RAFT);
   // otherwise makeStereoMatcher(cfg.stereo.matcher, ...) builds it and may throw.
+  // `temporal_flow` is the dense flow of temporal.tracker "dense" (default DIS) or
+  // "searaft" (required then: gvio/learned provides it).
   Frontend(const FrontendConfig& cfg, const StereoCalibration& calib,
-           std::unique_ptr<StereoMatcher> matcher = nullptr);
+           std::unique_ptr<StereoMatcher> matcher = nullptr,
+           std::unique_ptr<DenseFlow> temporal_flow = nullptr);
 
   // Processes one stereo frame (CV_8UC1 images of the calibrated size). R_ck_ckm1 is the
   // optional gyro prior: rotation of left-camera points from frame k-1 to frame k.
@@ -108,7 +111,7 @@ class Frontend {
   GridDetector detector_;
   std::unique_ptr<StereoMatcher> matcher_;
   StereoVerifier verifier_;
-  std::unique_ptr<DisFlow> temporal_flow_;  // only for temporal.tracker == dense
+  std::unique_ptr<DenseFlow> temporal_flow_;  // only for temporal.tracker dense | searaft
 
   std::vector<Track> tracks_;
   int64_t next_id_ = 0;

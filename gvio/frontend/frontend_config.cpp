@@ -55,8 +55,8 @@ void bindFrontendConfig(ConfigSchema& s, FrontendConfig* c, const std::string& p
         "KLT stereo initial guess: left ray at this depth projected right (0 = same pixel)");
 
   TemporalConfig& t = c->temporal;
-  s.addChoice(p + "temporal.tracker", &t.tracker, {"klt", "dense"},
-              "temporal tracker on both streams: klt or dense (DIS flow)");
+  s.addChoice(p + "temporal.tracker", &t.tracker, {"klt", "dense", "searaft"},
+              "temporal tracker on both streams: klt, dense (DIS flow) or searaft (T-RAFT)");
   s.add(p + "temporal.use_rotation_prior", &t.use_rotation_prior,
         "predict tracked positions from the gyro rotation prior when one is given");
 
@@ -81,6 +81,20 @@ void bindFrontendConfig(ConfigSchema& s, FrontendConfig* c, const std::string& p
         "lambda of Sigma_pro = Sigma_obs + lambda sigma_hat^2 I (px^2, paper eq. 8)");
   s.add(p + "covariance.weighting", &cv.weighting,
         "uncertainty-informed covariance for dense/learned matches (off: Sigma_obs)");
+}
+
+void bindSearaftConfig(ConfigSchema& s, SearaftConfig* c, const std::string& prefix) {
+  const std::string p = prefix.empty() ? "" : prefix + ".";
+  s.add(p + "weights", &c->weights,
+        "SEA-RAFT checkpoint (.safetensors, official names; see docs/learned.md)");
+  s.addChoice(p + "model", &c->model, {"S", "M", "L"},
+              "SEA-RAFT architecture: S (resnet18 depth), M (resnet34), L (M with 12 iterations)");
+  s.add(p + "iters", &c->iters, "SEA-RAFT refinement iterations (1, 2, 4, 12)");
+  s.add(p + "scale", &c->scale, "SEA-RAFT input resized by 2^scale (0 full, -1 half resolution)");
+  s.addChoice(p + "device", &c->device, {"cpu", "cuda"}, "where SEA-RAFT runs");
+  s.add(p + "threads", &c->threads, "LibTorch intra-op threads for SEA-RAFT (0 = all cores)");
+  s.add(p + "feature_cache", &c->feature_cache,
+        "images whose SEA-RAFT features are kept for reuse across pairs (0 = off)");
 }
 
 }  // namespace gvio

@@ -63,7 +63,7 @@ struct StereoConfig {
 };
 
 struct TemporalConfig {
-  std::string tracker = "klt";  // klt | dense
+  std::string tracker = "klt";  // klt | dense | searaft
   bool use_rotation_prior = true;  // predict uv by unproject-rotate-project when a prior is given
 };
 
@@ -95,6 +95,21 @@ struct FrontendConfig {
   VerifierConfig verifier;
   CovarianceConfig covariance;
 };
+
+// SEA-RAFT (gvio/learned) as the learned stereo matcher (S-RAFT, frontend.stereo.matcher:
+// searaft) and/or temporal tracker (T-RAFT, frontend.temporal.tracker: searaft). Plain data:
+// the front-end never includes LibTorch.
+struct SearaftConfig {
+  std::string weights = "models/Tartan480x640-S.safetensors";  // official checkpoint
+  std::string model = "S";   // S (resnet18 encoders) | M (resnet34) | L (M, 12 iterations)
+  int iters = 1;             // refinement iterations (paper: S with 1)
+  int scale = 0;             // network input resized by 2^scale (-1: half resolution)
+  std::string device = "cpu";
+  int threads = 0;           // LibTorch intra-op threads (0 = all cores)
+  int feature_cache = 4;     // images whose encoder features are reused across pairs
+};
+void bindSearaftConfig(ConfigSchema& schema, SearaftConfig* cfg,
+                       const std::string& prefix = "searaft");
 
 // Binds every field of *cfg under `prefix` (e.g. "frontend.klt.win_px"). The pointers stay
 // valid as long as *cfg lives.

@@ -51,7 +51,7 @@ StereoMatches KltStereoMatcher::match(const StereoImages& im, const std::vector<
 StereoMatches DenseStereoMatcher::match(const StereoImages& im, const std::vector<Vec2>& uv_left) {
   StereoMatches m;
   if (uv_left.empty()) return m;
-  flow_.computeWithUncertainty(im.left, im.right, &last_flow_, &last_sigma_hat_);
+  flow_->computeWithUncertainty(im.left, im.right, &last_flow_, &last_sigma_hat_);
   sampleDenseMatches(last_flow_, last_sigma_hat_, uv_left, &m.uv_right, &m.uncertainty, &m.valid);
   return m;
 }

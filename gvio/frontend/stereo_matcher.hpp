@@ -62,13 +62,18 @@ class KltStereoMatcher final : public StereoMatcher {
   int levels_;
 };
 
-// DIS dense flow left->right, sampled at the features (eq. 4); uncertainty = left-right
-// consistency error, min-max normalized over the image (eq. 6) and sampled the same way.
+// Dense flow left->right sampled at the features (eq. 4), with the flow's normalized
+// uncertainty sampled the same way. DIS (the classical default: uncertainty = left-right
+// consistency error, min-max normalized, eq. 6) or any DenseFlow, e.g. SEA-RAFT from
+// gvio/learned (name "searaft", source kLearned).
 class DenseStereoMatcher final : public StereoMatcher {
  public:
-  explicit DenseStereoMatcher(const DenseConfig& cfg) : flow_(cfg) {}
-  std::string name() const override { return "dense"; }
-  StereoSource source() const override { return StereoSource::kDense; }
+  explicit DenseStereoMatcher(const DenseConfig& cfg)
+      : flow_(std::make_unique<DisFlow>(cfg)), name_("dense"), source_(StereoSource::kDense) {}
+  DenseStereoMatcher(std::unique_ptr<DenseFlow> flow, std::string name, StereoSource source)
+      : flow_(std::move(flow)), name_(std::move(name)), source_(source) {}
+  std::string name() const override { return name_; }
+  StereoSource source() const override { return source_; }
   bool hasUncertainty() const override { return true; }
   StereoMatches match(const StereoImages& images, const std::vector<Vec2>& uv_left) override;
   // The last dense outputs (for drawing and tests).
@@ -76,13 +81,17 @@ class DenseStereoMatcher final : public StereoMatcher {
   const cv::Mat& lastSigmaHat() const { return last_sigma_hat_; }
 
  private:
-  DisFlow flow_;
+  std::unique_ptr<DenseFlow> flow_;
+  std::string name_;
+  StereoSource source_;
   cv::Mat last_flow_, last_sigma_hat_;
 };
 
 // Builds the learned matcher; installed by the pipeline when gvio/learned and weights exist.
 using LearnedMatcherFactory =
     std::function<std::unique_ptr<StereoMatcher>(const FrontendConfig&, const StereoCalibration&)>;
+// Builds the learned dense flow for temporal tracking (frontend.temporal.tracker: searaft).
+using LearnedFlowFactory = std::function<std::unique_ptr<DenseFlow>(const FrontendConfig&)>;
 
 // "klt" | "dense" | "searaft". "searaft" without a factory throws std::runtime_error
 // "SEA-RAFT matcher not built/weights not found ..."; unknown names throw invalid_argument.

@@ -177,7 +177,13 @@ RunResult Runner::run(DatasetReader& reader, const std::atomic<bool>* stop) {
   result.frames_total =
       pc.max_frames > 0 ? std::min<size_t>(available, pc.max_frames) : available;
 
-  Frontend frontend(cfg_.frontend, rig_.stereo);
+  std::unique_ptr<StereoMatcher> matcher;
+  if (cfg_.frontend.stereo.matcher == "searaft")
+    matcher = makeStereoMatcher("searaft", cfg_.frontend, rig_.stereo, learned_stereo_);
+  std::unique_ptr<DenseFlow> temporal_flow;
+  if (cfg_.frontend.temporal.tracker == "searaft" && learned_temporal_)
+    temporal_flow = learned_temporal_(cfg_.frontend);
+  Frontend frontend(cfg_.frontend, rig_.stereo, std::move(matcher), std::move(temporal_flow));
   if (cfg_.mapping.enabled)
     result.mapper = std::make_shared<GaussianMapper>(cfg_.mapping, cfg_.frontend, rig_.stereo);
   BackendWorker backend(cfg_, rig_, &result);

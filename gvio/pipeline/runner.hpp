@@ -44,12 +44,20 @@ struct RunResult {
 class Runner {
  public:
   Runner(const SystemConfig& cfg, const RigCalibration& rig);
+  // SEA-RAFT for frontend.stereo.matcher / frontend.temporal.tracker "searaft": installed by
+  // the application when gvio/learned is built (the pipeline never includes LibTorch).
+  void setLearned(LearnedMatcherFactory stereo, LearnedFlowFactory temporal) {
+    learned_stereo_ = std::move(stereo);
+    learned_temporal_ = std::move(temporal);
+  }
   // Runs to the end of the dataset or until *stop becomes true.
   RunResult run(DatasetReader& reader, const std::atomic<bool>* stop = nullptr);
 
  private:
   SystemConfig cfg_;
   RigCalibration rig_;
+  LearnedMatcherFactory learned_stereo_;
+  LearnedFlowFactory learned_temporal_;
 };
 
 }  // namespace gvio

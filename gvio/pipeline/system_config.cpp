@@ -25,6 +25,7 @@ void bindSystemConfig(ConfigSchema& s, SystemConfig* c) {
   s.add("pipeline.map_keyframe_angle_deg", &p.map_keyframe_angle_deg,
         "mapping: ... or turned this much (deg)");
   bindFrontendConfig(s, &c->frontend, "frontend");
+  bindSearaftConfig(s, &c->searaft, "searaft");
   bindBackendConfig(s, &c->backend);
   bindMappingConfig(s, &c->mapping, "mapping");
 }

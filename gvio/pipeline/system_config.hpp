@@ -33,6 +33,7 @@ struct PipelineConfig {
 struct SystemConfig {
   PipelineConfig pipeline;
   FrontendConfig frontend;
+  SearaftConfig searaft;
   BackendConfig backend;
   MappingConfig mapping;
 };

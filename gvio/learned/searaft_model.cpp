@@ -1,0 +1,466 @@
+#include "gvio/learned/searaft_model.hpp"
+
+#include <ATen/Parallel.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <cstring>
+#include <map>
+#include <set>
+#include <sstream>
+#include <stdexcept>
+
+namespace gvio::searaft {
+
+ModelConfig modelConfig(const std::string& name) {
+  std::string n = name;
+  for (char& c : n) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+  ModelConfig c;
+  c.name = n;
+  if (n == "S") {
+    c.blocks[0] = 2, c.blocks[1] = 2, c.blocks[2] = 2;
+    c.iters = 4;
+  } else if (n == "M" || n == "L") {
+    c.blocks[0] = 3, c.blocks[1] = 4, c.blocks[2] = 6;
+    c.iters = n == "M" ? 4 : 12;
+  } else {
+    throw std::invalid_argument("SEA-RAFT model '" + name + "' unknown (expected S, M or L)");
+  }
+  return c;
+}
+
+namespace {
+
+at::Tensor reluInPlace(at::Tensor t) { return t.relu_(); }
+
+// Collects (name, tensor slot, expected shape) for every stored parameter/buffer.
+struct Registry {
+  std::vector<std::pair<std::string, at::Tensor*>>* slots;
+  std::vector<std::vector<int64_t>>* shapes;
+  void add(const std::string& name, at::Tensor* t, std::vector<int64_t> shape) {
+    if (slots) slots->emplace_back(name, t);
+    if (shapes) shapes->push_back(std::move(shape));
+  }
+};
+
+std::string shapeStr(const std::vector<int64_t>& s) {
+  std::string r = "[";
+  for (size_t i = 0; i < s.size(); ++i) r += (i ? "x" : "") + std::to_string(s[i]);
+  return r + "]";
+}
+
+}  // namespace
+
+Network::Network(const ModelConfig& cfg) : cfg_(cfg) {
+  auto conv = [](Conv* c, int stride, int pad, int groups = 1) {
+    c->stride = stride, c->pad = pad, c->groups = groups;
+  };
+  for (Encoder* e : {&cnet_, &fnet_}) {
+    conv(&e->conv1, 2, 3);
+    int in = cfg_.initial_dim;
+    for (int s = 0; s < 3; ++s) {
+      e->layers[s].resize(static_cast<size_t>(cfg_.blocks[s]));
+      for (int b = 0; b < cfg_.blocks[s]; ++b) {
+        Block& bl = e->layers[s][static_cast<size_t>(b)];
+        const int stride = (s > 0 && b == 0) ? 2 : 1;
+        conv(&bl.conv1, stride, 1);
+        conv(&bl.conv2, 1, 1);
+        bl.has_down = b == 0 && (stride != 1 || in != cfg_.block_dims[s]);
+        conv(&bl.down, stride, 0);
+        in = cfg_.block_dims[s];
+      }
+    }
+    conv(&e->final_conv, 1, 0);
+  }
+  conv(&init_conv_, 1, 1);
+  conv(&up0_, 1, 1);
+  conv(&up2_, 1, 0);
+  conv(&fh0_, 1, 1);
+  conv(&fh2_, 1, 1);
+  conv(&convc1_, 1, 0);
+  conv(&convc2_, 1, 1);
+  conv(&convf1_, 1, 3);
+  conv(&convf2_, 1, 1);
+  conv(&conv_, 1, 1);
+  refine_.resize(static_cast<size_t>(cfg_.num_blocks));
+  const int cin = cfg_.dim * 3;  // concat(net, context, motion)
+  for (ConvNext& r : refine_) {
+    conv(&r.dw, 1, 3, cin);
+    conv(&r.final, 1, 0);
+  }
+}
+
+void Network::registerAll(std::vector<std::pair<std::string, at::Tensor*>>* out,
+                          std::vector<std::vector<int64_t>>* shapes) {
+  Registry R{out, shapes};
+  auto conv = [&](const std::string& p, Conv* c, int64_t o, int64_t i, int64_t k) {
+    R.add(p + ".weight", &c->w, {o, i, k, k});
+    R.add(p + ".bias", &c->b, {o});
+  };
+  auto bn = [&](const std::string& p, BN* b, int64_t c) {
+    R.add(p + ".weight", &b->w, {c});
+    R.add(p + ".bias", &b->b, {c});
+    R.add(p + ".running_mean", &b->mean, {c});
+    R.add(p + ".running_var", &b->var, {c});
+    R.add(p + ".num_batches_tracked", &b->nbt, {});
+  };
+  const int64_t out_dim = 2 * cfg_.dim;
+  for (int ei = 0; ei < 2; ++ei) {
+    Encoder& e = ei == 0 ? cnet_ : fnet_;
+    const std::string p = ei == 0 ? "cnet." : "fnet.";
+    conv(p + "conv1", &e.conv1, cfg_.initial_dim, ei == 0 ? 6 : 3, 7);
+    bn(p + "bn1", &e.bn1, cfg_.initial_dim);
+    int64_t in = cfg_.initial_dim;
+    for (int s = 0; s < 3; ++s) {
+      const int64_t d = cfg_.block_dims[s];
+      for (size_t b = 0; b < e.layers[s].size(); ++b) {
+        Block& bl = e.layers[s][b];
+        const std::string q = p + "layer" + std::to_string(s + 1) + "." + std::to_string(b) + ".";
+        conv(q + "conv1", &bl.conv1, d, in, 3);
+        conv(q + "conv2", &bl.conv2, d, d, 3);
+        bn(q + "bn1", &bl.bn1, d);
+        bn(q + "bn2", &bl.bn2, d);
+        if (bl.has_down) {
+          bn(q + "bn3", &bl.bn3, d);
+          conv(q + "downsample.0", &bl.down, d, in, 1);
+        }
+        in = d;
+      }
+    }
+    conv(p + "final_conv", &e.final_conv, out_dim, cfg_.block_dims[2], 1);
+  }
+  const int64_t dim = cfg_.dim;
+  conv("init_conv", &init_conv_, 2 * dim, 2 * dim, 3);
+  conv("upsample_weight.0", &up0_, 2 * dim, dim, 3);
+  conv("upsample_weight.2", &up2_, 64 * 9, 2 * dim, 1);
+  conv("flow_head.0", &fh0_, 2 * dim, dim, 3);
+  conv("flow_head.2", &fh2_, 6, 2 * dim, 3);
+  const int64_t corr_ch = cfg_.corr_levels * (2 * cfg_.radius + 1) * (2 * cfg_.radius + 1);
+  conv("update_block.encoder.convc1", &convc1_, 2 * dim, corr_ch, 1);
+  conv("update_block.encoder.convc2", &convc2_, dim + dim / 2, 2 * dim, 3);
+  conv("update_block.encoder.convf1", &convf1_, dim, 2, 7);
+  conv("update_block.encoder.convf2", &convf2_, dim / 2, dim, 3);
+  conv("update_block.encoder.conv", &conv_, dim - 2, dim + dim / 2 + dim / 2, 3);
+  const int64_t cin = 3 * dim;
+  for (size_t i = 0; i < refine_.size(); ++i) {
+    ConvNext& r = refine_[i];
+    const std::string q = "update_block.refine." + std::to_string(i) + ".";
+    R.add(q + "gamma", &r.gamma, {cin});
+    conv(q + "dwconv", &r.dw, cin, 1, 7);
+    R.add(q + "norm.weight", &r.ln_w, {cin});
+    R.add(q + "norm.bias", &r.ln_b, {cin});
+    R.add(q + "pwconv1.weight", &r.pw1_w, {4 * dim, cin});
+    R.add(q + "pwconv1.bias", &r.pw1_b, {4 * dim});
+    R.add(q + "pwconv2.weight", &r.pw2_w, {cin, 4 * dim});
+    R.add(q + "pwconv2.bias", &r.pw2_b, {cin});
+    conv(q + "final", &r.final, dim, cin, 1);
+  }
+}
+
+std::vector<std::pair<std::string, std::vector<int64_t>>> Network::parameterShapes() const {
+  std::vector<std::pair<std::string, at::Tensor*>> slots;
+  std::vector<std::vector<int64_t>> shapes;
+  const_cast<Network*>(this)->registerAll(&slots, &shapes);
+  std::vector<std::pair<std::string, std::vector<int64_t>>> out;
+  for (size_t i = 0; i < slots.size(); ++i) out.emplace_back(slots[i].first, shapes[i]);
+  return out;
+}
+
+void Network::load(const SafetensorsFile& file) {
+  std::vector<std::pair<std::string, at::Tensor*>> slots;
+  std::vector<std::vector<int64_t>> shapes;
+  registerAll(&slots, &shapes);
+  // bn3 <-> downsample.1: the same module registered twice by the official BasicBlock.
+  auto alias = [](const std::string& name) {
+    const auto pos = name.find(".bn3.");
+    if (pos != std::string::npos) return name.substr(0, pos) + ".downsample.1." + name.substr(pos + 5);
+    const auto d = name.find(".downsample.1.");
+    if (d != std::string::npos) return name.substr(0, d) + ".bn3." + name.substr(d + 14);
+    return std::string();
+  };
+  std::set<std::string> used;
+  std::vector<std::string> missing, misshaped;
+  for (size_t i = 0; i < slots.size(); ++i) {
+    const std::string& name = slots[i].first;
+    std::string src = name;
+    if (!file.has(src)) {
+      auto m = file.metadata().find(name);
+      if (m != file.metadata().end() && file.has(m->second)) src = m->second;
+      else if (!alias(name).empty() && file.has(alias(name))) src = alias(name);
+      else {
+        missing.push_back(name);
+        continue;
+      }
+    }
+    used.insert(src);
+    const StEntry& e = file.entry(src);
+    if (e.shape != shapes[i]) {
+      misshaped.push_back(name + " (file " + shapeStr(e.shape) + ", model " + shapeStr(shapes[i]) + ")");
+      continue;
+    }
+    static const std::string kNbt = "num_batches_tracked";
+    if (name.size() > kNbt.size() &&
+        name.compare(name.size() - kNbt.size(), kNbt.size(), kNbt) == 0) {
+      *slots[i].second = at::zeros({}, at::kLong);  // unused at inference
+      continue;
+    }
+    std::vector<float> v = file.floats(src);
+    *slots[i].second = at::from_blob(v.data(), shapes[i], at::kFloat).clone();
+  }
+  std::vector<std::string> unexpected;
+  for (const auto& [name, e] : file.entries()) {
+    (void)e;
+    if (used.count(name)) continue;
+    // The alias of a tensor we loaded (full state dicts carry both names).
+    const std::string a = alias(name);
+    if (!a.empty() && used.count(a)) continue;
+    unexpected.push_back(name);
+  }
+  if (!missing.empty() || !unexpected.empty() || !misshaped.empty()) {
+    std::ostringstream os;
+    os << "SEA-RAFT weights " << file.path() << " do not match model " << cfg_.name << ":";
+    auto list = [&](const char* what, const std::vector<std::string>& v) {
+      if (v.empty()) return;
+      os << "\n  " << v.size() << " " << what << ":";
+      for (size_t i = 0; i < v.size() && i < 20; ++i) os << " " << v[i];
+      if (v.size() > 20) os << " ...";
+    };
+    list("missing", missing);
+    list("unexpected", unexpected);
+    list("mis-shaped", misshaped);
+    if (!missing.empty() && cfg_.name == "S" && !misshaped.empty())
+      os << "\n  (an M/L checkpoint loaded as S? pass --model M)";
+    throw std::runtime_error(os.str());
+  }
+  fold();
+  loaded_ = true;
+}
+
+void Network::fold() {
+  auto plain = [](Conv* c) {
+    c->fw = c->w;
+    c->fb = c->b;
+  };
+  auto withBn = [](Conv* c, const BN& bn) {
+    const at::Tensor s = bn.w / at::sqrt(bn.var + 1e-5);
+    c->fw = (c->w * s.view({-1, 1, 1, 1})).contiguous();
+    c->fb = ((c->b - bn.mean) * s + bn.b).contiguous();
+  };
+  for (Encoder* e : {&cnet_, &fnet_}) {
+    withBn(&e->conv1, e->bn1);
+    for (auto& layer : e->layers)
+      for (Block& b : layer) {
+        withBn(&b.conv1, b.bn1);
+        withBn(&b.conv2, b.bn2);
+        if (b.has_down) withBn(&b.down, b.bn3);
+      }
+    plain(&e->final_conv);
+  }
+  for (Conv* c : {&init_conv_, &up0_, &up2_, &fh0_, &fh2_, &convc1_, &convc2_, &convf1_,
+                  &convf2_, &conv_})
+    plain(c);
+  for (ConvNext& r : refine_) {
+    plain(&r.dw);
+    plain(&r.final);
+  }
+}
+
+at::Tensor Network::Conv::operator()(const at::Tensor& x) const {
+  return at::conv2d(x, fw, fb, {stride, stride}, {pad, pad}, {1, 1}, groups);
+}
+
+at::Tensor Network::encode(const Encoder& e, const at::Tensor& x) const {
+  at::Tensor y = reluInPlace(e.conv1(x));
+  for (const auto& layer : e.layers)
+    for (const Block& b : layer) {
+      at::Tensor r = reluInPlace(b.conv1(y));
+      r = reluInPlace(b.conv2(r));  // the official block applies ReLU before the addition
+      const at::Tensor sc = b.has_down ? b.down(y) : y;
+      y = reluInPlace(sc + r);
+    }
+  return e.final_conv(y);
+}
+
+at::Tensor Network::features(const at::Tensor& img) const { return encode(fnet_, img); }
+
+std::vector<at::Tensor> Network::corrPyramid(const at::Tensor& fmap2) const {
+  std::vector<at::Tensor> pyr{fmap2};
+  for (int i = 1; i < cfg_.corr_levels; ++i) {
+    const at::Tensor& p = pyr.back();
+    const int64_t h = p.size(2) / 2, w = p.size(3) / 2;  // floor, as F.interpolate(x0.5)
+    pyr.push_back(at::upsample_bilinear2d(p, {h, w}, false, 0.5, 0.5));
+  }
+  return pyr;
+}
+
+namespace {
+
+// Dot product of two float vectors; cloned for AVX2/FMA where the CPU has them.
+__attribute__((target_clones("avx2", "default"))) float dotF(const float* a, const float* b,
+                                                               int n) {
+  float s[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+  int i = 0;
+  for (; i + 8 <= n; i += 8)
+    for (int k = 0; k < 8; ++k) s[k] += a[i + k] * b[i + k];
+  float t = ((s[0] + s[4]) + (s[1] + s[5])) + ((s[2] + s[6]) + (s[3] + s[7]));
+  for (; i < n; ++i) t += a[i] * b[i];
+  return t;
+}
+
+}  // namespace
+
+at::Tensor Network::corrLookup(const at::Tensor& fmap1, const std::vector<at::Tensor>& pyramid,
+                               const at::Tensor& coords) const {
+  const int64_t C = fmap1.size(1), h = fmap1.size(2), w = fmap1.size(3), hw = h * w;
+  const int r = cfg_.radius, win = 2 * r + 1, nb = 2 * r + 2;
+  const int L = static_cast<int>(pyramid.size());
+  const float inv_sqrt_c = 1.0f / std::sqrt(static_cast<float>(C));
+  // Channels-last copies: one contiguous C-vector per pixel.
+  const at::Tensor f1 = fmap1[0].reshape({C, hw}).t().contiguous();
+  std::vector<at::Tensor> f2(L);
+  std::vector<int64_t> hs(L), ws(L);
+  for (int l = 0; l < L; ++l) {
+    hs[l] = pyramid[l].size(2), ws[l] = pyramid[l].size(3);
+    f2[l] = pyramid[l][0].reshape({C, hs[l] * ws[l]}).t().contiguous();
+  }
+  const at::Tensor cc = coords[0].contiguous();
+  const float* cx = cc.data_ptr<float>();
+  const float* cy = cx + hw;
+  at::Tensor out = at::empty({1, L * win * win, h, w}, at::kFloat);
+  float* o = out.data_ptr<float>();
+  const float* p1 = f1.data_ptr<float>();
+  at::parallel_for(0, hw, 16, [&](int64_t begin, int64_t end) {
+    std::vector<float> D(static_cast<size_t>(nb * nb));
+    for (int64_t p = begin; p < end; ++p) {
+      const float* a = p1 + p * C;
+      for (int l = 0; l < L; ++l) {
+        const float scale = 1.0f / static_cast<float>(1 << l);
+        const float x = cx[p] * scale, y = cy[p] * scale;
+        float* ol = o + static_cast<int64_t>(l) * win * win * hw + p;
+        if (!std::isfinite(x) || !std::isfinite(y)) {
+          for (int k = 0; k < win * win; ++k) ol[k * hw] = 0.0f;
+          continue;
+        }
+        const float fx0 = std::floor(x), fy0 = std::floor(y);
+        const float fx = x - fx0, fy = y - fy0;
+        const int64_t x0 = static_cast<int64_t>(fx0) - r, y0 = static_cast<int64_t>(fy0) - r;
+        const float* base = f2[l].data_ptr<float>();
+        // D[j][i] = <f1(p), f2(y0 + j, x0 + i)> / sqrt(C), zero outside the map.
+        for (int j = 0; j < nb; ++j) {
+          const int64_t yy = y0 + j;
+          for (int i = 0; i < nb; ++i) {
+            const int64_t xx = x0 + i;
+            D[j * nb + i] = (yy < 0 || yy >= hs[l] || xx < 0 || xx >= ws[l])
+                                ? 0.0f
+                                : dotF(a, base + (yy * ws[l] + xx) * C, static_cast<int>(C)) *
+                                      inv_sqrt_c;
+          }
+        }
+        const float w00 = (1 - fx) * (1 - fy), w01 = fx * (1 - fy), w10 = (1 - fx) * fy,
+                    w11 = fx * fy;
+        // Official order: channel a*win + b samples x offset a-r (outer), y offset b-r.
+        for (int ai = 0; ai < win; ++ai)
+          for (int bi = 0; bi < win; ++bi) {
+            const float* d = &D[bi * nb + ai];
+            ol[(ai * win + bi) * hw] = w00 * d[0] + w01 * d[1] + w10 * d[nb] + w11 * d[nb + 1];
+          }
+      }
+    }
+  });
+  return out;
+}
+
+std::pair<at::Tensor, at::Tensor> Network::upsample(const at::Tensor& flow8,
+                                                    const at::Tensor& info8,
+                                                    const at::Tensor& mask) {
+  const int64_t N = info8.size(0), C = info8.size(1), H = info8.size(2), W = info8.size(3);
+  const at::Tensor m = at::softmax(mask.view({N, 1, 9, 8, 8, H, W}), 2);
+  at::Tensor uf = at::im2col(flow8 * 8, {3, 3}, {1, 1}, {1, 1}, {1, 1}).view({N, 2, 9, 1, 1, H, W});
+  at::Tensor ui = at::im2col(info8, {3, 3}, {1, 1}, {1, 1}, {1, 1}).view({N, C, 9, 1, 1, H, W});
+  uf = at::sum(m * uf, 2).permute({0, 1, 4, 2, 5, 3}).reshape({N, 2, 8 * H, 8 * W});
+  ui = at::sum(m * ui, 2).permute({0, 1, 4, 2, 5, 3}).reshape({N, C, 8 * H, 8 * W});
+  return {uf, ui};
+}
+
+at::Tensor Network::update(const at::Tensor& net, const at::Tensor& context,
+                           const at::Tensor& corr, const at::Tensor& flow8) const {
+  at::Tensor cor = reluInPlace(convc1_(corr));
+  cor = reluInPlace(convc2_(cor));
+  at::Tensor flo = reluInPlace(convf1_(flow8));
+  flo = reluInPlace(convf2_(flo));
+  at::Tensor mo = reluInPlace(conv_(at::cat({cor, flo}, 1)));
+  const at::Tensor motion = at::cat({mo, flow8}, 1);
+  const at::Tensor inp = at::cat({context, motion}, 1);
+  at::Tensor h = net;
+  const int64_t cin = 3 * cfg_.dim;
+  for (const ConvNext& r : refine_) {
+    const at::Tensor x = at::cat({h, inp}, 1);
+    at::Tensor y = r.dw(x).permute({0, 2, 3, 1});
+    y = at::layer_norm(y, {cin}, r.ln_w, r.ln_b, 1e-6);
+    y = at::gelu(at::linear(y, r.pw1_w, r.pw1_b));
+    y = at::linear(y, r.pw2_w, r.pw2_b) * r.gamma;
+    y = x + y.permute({0, 3, 1, 2});
+    h = r.final(y);
+  }
+  return h;
+}
+
+NetOutput Network::forward(const at::Tensor& img1, const at::Tensor& img2, int iters,
+                           const std::vector<int>& upsample_steps, at::Tensor fmap1,
+                           at::Tensor fmap2, Trace* trace) const {
+  if (!loaded_) throw std::logic_error("SEA-RAFT: forward() before load()");
+  if (iters < 0) throw std::invalid_argument("SEA-RAFT: iters must be >= 0");
+  const int64_t dim = cfg_.dim;
+  std::set<int> want(upsample_steps.begin(), upsample_steps.end());
+  if (want.empty()) want.insert(iters);
+  NetOutput out;
+  out.flow.resize(static_cast<size_t>(iters) + 1);
+  out.info.resize(static_cast<size_t>(iters) + 1);
+
+  const at::Tensor c = init_conv_(encode(cnet_, at::cat({img1, img2}, 1)));
+  at::Tensor net = c.narrow(1, 0, dim).contiguous();
+  const at::Tensor context = c.narrow(1, dim, dim).contiguous();
+  auto head = [&](int step, at::Tensor* flow8, at::Tensor* info8) {
+    const at::Tensor fh = fh2_(reluInPlace(fh0_(net)));
+    if (trace) trace->flow_head.push_back(fh);
+    *flow8 = step == 0 ? fh.narrow(1, 0, 2).contiguous() : *flow8 + fh.narrow(1, 0, 2);
+    *info8 = fh.narrow(1, 2, 4).contiguous();
+    if (trace) trace->flow8.push_back(*flow8);
+    if (want.count(step)) {
+      const at::Tensor mask = up2_(reluInPlace(up0_(net))) * 0.25;
+      auto [f, i] = upsample(*flow8, *info8, mask);
+      out.flow[static_cast<size_t>(step)] = f;
+      out.info[static_cast<size_t>(step)] = i;
+    }
+  };
+  if (trace) trace->init_conv_out = c;
+  at::Tensor flow8, info8;
+  head(0, &flow8, &info8);
+  if (iters == 0) return out;
+
+  if (!fmap1.defined() && !fmap2.defined()) {
+    const at::Tensor f = features(at::cat({img1, img2}, 0));  // one batched pass
+    fmap1 = f.narrow(0, 0, 1).contiguous();
+    fmap2 = f.narrow(0, 1, 1).contiguous();
+  } else {
+    if (!fmap1.defined()) fmap1 = features(img1);
+    if (!fmap2.defined()) fmap2 = features(img2);
+  }
+  if (trace) trace->fmap1 = fmap1, trace->fmap2 = fmap2;
+  const std::vector<at::Tensor> pyr = corrPyramid(fmap2);
+  const int64_t h = flow8.size(2), w = flow8.size(3);
+  const at::Tensor gx = at::arange(w, at::kFloat).view({1, 1, 1, w}).expand({1, 1, h, w});
+  const at::Tensor gy = at::arange(h, at::kFloat).view({1, 1, h, 1}).expand({1, 1, h, w});
+  const at::Tensor grid = at::cat({gx, gy}, 1);
+  for (int k = 1; k <= iters; ++k) {
+    const at::Tensor corr = corrLookup(fmap1, pyr, grid + flow8);
+    if (trace) trace->corr.push_back(corr);
+    net = update(net, context, corr, flow8);
+    if (trace) trace->net.push_back(net);
+    head(k, &flow8, &info8);
+  }
+  return out;
+}
+
+}  // namespace gvio::searaft
