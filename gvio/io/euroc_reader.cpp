@@ -1,6 +1,7 @@
 #include "gvio/io/euroc_reader.hpp"
 
 #include <algorithm>
+#include <cstdio>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -8,6 +9,7 @@
 
 #include "gvio/io/image_io.hpp"
 #include "gvio/io/text_util.hpp"
+#include "gvio/io/trajectory_io.hpp"
 
 namespace gvio {
 
@@ -70,15 +72,48 @@ EurocReader::EurocReader(const std::string& path, const EurocReaderOptions& opti
     requireDir(fs::path(mav0_) / cam / "data", "camera images");
   }
   requireFile(fs::path(mav0_) / "imu0" / "data.csv", "IMU samples");
-  calib_ = readEurocCalibration(mav0_);
+  calib_ = opt_.calibration ? *opt_.calibration : readEurocCalibration(mav0_);
   const fs::path gt = fs::path(mav0_) / "state_groundtruth_estimate0" / "data.csv";
-  if (fs::is_regular_file(gt)) gt_path_ = gt.string();
+  const fs::path mocap = fs::path(mav0_) / "mocap0" / "data.csv";
+  if (fs::is_regular_file(gt)) {
+    gt_path_ = gt.string();
+  } else if (fs::is_regular_file(mocap)) {
+    gt_path_ = mocap.string();
+  }
 
   const std::vector<CamRow> c0 = readCameraCsv(0);
   const std::vector<CamRow> c1 = readCameraCsv(1);
   readImuCsv();
   pairFrames(c0, c1);
   selectFrames();
+  if (gt_path_ && *gt_path_ == mocap.string()) reportMocapCoverage();
+}
+
+void EurocReader::reportMocapCoverage() {
+  // TUM-VI's motion capture sees the rig only inside its room: outside it the ATE can only
+  // use the start and end. Count the frames with a mocap pose within 20 ms.
+  std::vector<StampedPose> gt;
+  try {
+    gt = readTrajectory(*gt_path_);
+  } catch (const std::exception& e) {
+    warn("mocap0/data.csv: unreadable, no ground truth", e.what());
+    gt_path_.reset();
+    return;
+  }
+  size_t covered = 0, j = 0;
+  for (const Frame& f : frames_) {
+    while (j + 1 < gt.size() && gt[j + 1].t <= f.t) ++j;
+    const bool near = (!gt.empty() && std::llabs(gt[j].t - f.t) <= 20000000) ||
+                      (j + 1 < gt.size() && std::llabs(gt[j + 1].t - f.t) <= 20000000);
+    covered += near;
+  }
+  mocap_coverage_ = frames_.empty() ? 0.0 : static_cast<double>(covered) / frames_.size();
+  if (covered < frames_.size()) {
+    char buf[160];
+    std::snprintf(buf, sizeof(buf), "%zu of %zu frames (%.0f%%); the ATE uses only those",
+                  covered, frames_.size(), 100.0 * mocap_coverage_);
+    warn("mocap0/data.csv: ground truth covers only part of the sequence", buf);
+  }
 }
 
 std::vector<EurocReader::CamRow> EurocReader::readCameraCsv(int cam) {

@@ -1,7 +1,9 @@
 #pragma once
 // EuRoC/ASL (and TUM-VI, same layout) dataset reader:
 //   <seq>/mav0/cam0/data.csv, cam0/data/<file>, cam1/..., imu0/data.csv, */sensor.yaml,
-//   optional state_groundtruth_estimate0/data.csv.
+//   optional state_groundtruth_estimate0/data.csv, else mocap0/data.csv (TUM-VI: 120 Hz
+//   motion capture, only inside the mocap room for most sequences; the share of frames it
+//   covers is reported as a warning). 16-bit images (TUM-VI) are read as v >> 8.
 // All CSVs are read and checked when the reader is constructed (they are small); images are
 // read from disk only when their frame event is produced. See docs/datasets.md.
 #include <map>
@@ -23,6 +25,8 @@ struct EurocReaderOptions {
   // IMU samples are yielded from (first yielded frame - imu_lead_s); the last sample at or
   // before that instant is always included, so the first interval can be interpolated.
   double imu_lead_s = 0.0;
+  // Used instead of mav0/*/sensor.yaml when set (TUM-VI ships a Kalibr camchain instead).
+  std::optional<RigCalibration> calibration;
 };
 
 class EurocReader final : public DatasetReader {
@@ -42,6 +46,8 @@ class EurocReader final : public DatasetReader {
   size_t numImuSamples() const { return imu_.size(); }
   // Stamps of the frames that will be yielded (cam0 times), without reading any image.
   std::vector<TimeNs> frameTimes() const;
+  // Share of the frames with a mocap0 pose within 20 ms (1 when the GT is EuRoC's).
+  double groundTruthCoverage() const { return mocap_coverage_; }
 
  private:
   struct CamRow {
@@ -59,6 +65,7 @@ class EurocReader final : public DatasetReader {
   void readImuCsv();
   void pairFrames(const std::vector<CamRow>& c0, const std::vector<CamRow>& c1);
   void selectFrames();
+  void reportMocapCoverage();
   bool loadFrame(const Frame& f, StereoFrame* out);
   // Counted warning: one entry per kind, with how often it happened and a first example.
   void warn(const std::string& kind, const std::string& example);
@@ -73,6 +80,7 @@ class EurocReader final : public DatasetReader {
   size_t next_imu_ = 0;
   size_t next_frame_ = 0;
   size_t imu_end_ = 0;  // one past the last IMU sample yielded
+  double mocap_coverage_ = 1.0;
   struct Warning {
     size_t count = 0;
     std::string example;
