@@ -216,6 +216,41 @@ void writeEurocCameraYaml(const std::string& path, const CameraModel& cam, const
   o << "]" << (ds ? " # xi, alpha" : "") << "\n\n";
 }
 
+void writeKalibrCamchain(const std::string& path, const StereoCalibration& stereo) {
+  std::ofstream o(path);
+  if (!o) fail(path, "cannot write file");
+  o << std::setprecision(17);
+  for (int i = 0; i < 2; ++i) {
+    const CameraModel& cam = stereo.camera(i);
+    const auto p = cam.params();
+    o << "cam" << i << ":\n  T_cam_imu:\n";
+    const Mat4 M = stereo.T_b_c(i).inverse().matrix();
+    for (int r = 0; r < 4; ++r)
+      o << "  - [" << M(r, 0) << ", " << M(r, 1) << ", " << M(r, 2) << ", " << M(r, 3) << "]\n";
+    if (cam.type() == "double-sphere") {
+      o << "  camera_model: ds\n  distortion_model: none\n  distortion_coeffs: []\n  intrinsics: [" << p[4]
+        << ", " << p[5] << ", " << p[0] << ", " << p[1] << ", " << p[2] << ", " << p[3] << "]\n";
+    } else {
+      o << "  camera_model: pinhole\n  distortion_model: "
+        << (cam.type() == "kannala-brandt" ? "equidistant" : "radtan") << "\n  distortion_coeffs: [" << p[4]
+        << ", " << p[5] << ", " << p[6] << ", " << p[7] << "]\n  intrinsics: [" << p[0] << ", " << p[1] << ", "
+        << p[2] << ", " << p[3] << "]\n";
+    }
+    o << "  resolution: [" << cam.width() << ", " << cam.height() << "]\n";
+  }
+}
+
+void writeKalibrImu(const std::string& path, const ImuCalibration& imu) {
+  std::ofstream o(path);
+  if (!o) fail(path, "cannot write file");
+  o << std::setprecision(17) << "imu0:\n"
+    << "  accelerometer_noise_density: " << imu.accel_noise_density << "\n"
+    << "  accelerometer_random_walk: " << imu.accel_random_walk << "\n"
+    << "  gyroscope_noise_density: " << imu.gyro_noise_density << "\n"
+    << "  gyroscope_random_walk: " << imu.gyro_random_walk << "\n"
+    << "  update_rate: " << imu.rate_hz << "\n";
+}
+
 void writeEurocImuYaml(const std::string& path, const ImuCalibration& imu) {
   std::ofstream o(path);
   if (!o) fail(path, "cannot write file");

@@ -62,6 +62,11 @@ ImuCalibration readEurocImuYaml(const std::string& path);
 StereoCalibration readKalibrCamchain(const std::string& path);
 ImuCalibration readKalibrImu(const std::string& path);
 
+// Kalibr-format writers (T_cam_imu per camera; imu0 block), read back exactly by the readers
+// above (17 significant digits).
+void writeKalibrCamchain(const std::string& path, const StereoCalibration& stereo);
+void writeKalibrImu(const std::string& path, const ImuCalibration& imu);
+
 // Writes a sensor.yaml exactly in EuRoC's layout (used by the simulator).
 void writeEurocCameraYaml(const std::string& path, const CameraModel& cam, const SE3& T_b_c,
                           double rate_hz, const std::string& comment);

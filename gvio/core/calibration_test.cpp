@@ -113,6 +113,18 @@ TEST(Calibration, DoubleSphereKalibrAndSensorYaml) {
   EXPECT_EQ(st.camera(0).params(),
             (std::vector<double>{158.286, 158.274, 254.961, 256.889, -0.17213, 0.59312}));
   EXPECT_NEAR(st.baseline(), 0.1, 1e-12);
+  // Kalibr writer round trip, exactly.
+  writeKalibrCamchain((dir / "out.yaml").string(), st);
+  const StereoCalibration st2 = readKalibrCamchain((dir / "out.yaml").string());
+  EXPECT_EQ(st2.camera(1).params(), st.camera(1).params());
+  EXPECT_EQ(st2.T_b_c(1).matrix(), st.T_b_c(1).matrix());
+  const RigCalibration euroc = eurocRig();
+  writeKalibrCamchain((dir / "euroc.yaml").string(), euroc.stereo);
+  const StereoCalibration e2 = readKalibrCamchain((dir / "euroc.yaml").string());
+  EXPECT_EQ(e2.camera(0).params(), euroc.stereo.camera(0).params());
+  EXPECT_LT((e2.T_b_c(0).matrix() - euroc.stereo.T_b_c(0).matrix()).norm(), 1e-15);
+  writeKalibrImu((dir / "imu.yaml").string(), euroc.imu);
+  EXPECT_EQ(readKalibrImu((dir / "imu.yaml").string()).gyro_random_walk, euroc.imu.gyro_random_walk);
   const std::string yaml = (dir / "sensor.yaml").string();
   writeEurocCameraYaml(yaml, st.camera(1), st.T_b_c(1), 20, "ds");
   SE3 T;

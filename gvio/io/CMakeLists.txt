@@ -45,7 +45,7 @@ endif()
 
 gvio_module(NAME io
   SOURCES text_util.cpp image_io.cpp euroc_reader.cpp trajectory_io.cpp dataset_config.cpp
-          fourseasons_reader.cpp dataset_open.cpp
+          fourseasons_reader.cpp dataset_open.cpp dataset_catalog.cpp
           ${gvio_rosbag_source}
   DEPS gvio_core ${OpenCV_LIBS})
 if(gvio_rosbag_found)

@@ -9,6 +9,7 @@
 #include <functional>
 #include <opencv2/imgcodecs.hpp>
 
+#include "gvio/io/dataset_catalog.hpp"
 #include "gvio/io/dataset_open.hpp"
 #include "gvio/io/euroc_reader.hpp"
 #include "gvio/io/fourseasons_reader.hpp"
@@ -318,6 +319,50 @@ TEST(DatasetOpen, DetectsLayoutsAndRejectsOthers) {
     EXPECT_TRUE(has(e2, "no topic '/cam0/image_raw'")) << e2;
     EXPECT_TRUE(has(e2, "/imu [sensor_msgs/Imu, 10]")) << e2;
   }
+}
+
+}  // namespace
+}  // namespace gvio
+
+namespace gvio {
+namespace {
+
+TEST(DatasetCatalog, PaperTableOrderAndLookupUnderARoot) {
+  std::vector<std::string> missing;
+  const auto paper = resolveDatasets({"paper"}, "", &missing);
+  EXPECT_TRUE(paper.empty());  // nothing found without a root...
+  EXPECT_EQ(missing.size(), 11u + 12u + 7u);  // ...and all 30 columns of the paper's table missing
+  std::vector<std::string> labels;
+  for (const auto& e : knownSequences())
+    if (e.group != "4Seasons+") labels.push_back(e.label);
+  ASSERT_GE(labels.size(), 30u);
+  EXPECT_EQ(labels[0], "MH01");
+  EXPECT_EQ(labels[10], "V203");
+  EXPECT_EQ(labels[11], "cd-n");
+  EXPECT_EQ(labels[22], "pl-h");
+  EXPECT_EQ(labels[23], "ot1");
+  EXPECT_EQ(labels[29], "cl3");
+
+  const fs::path root = tempDir("catalog");
+  fs::create_directories(root / "machine_hall" / "MH_02_easy" / "mav0");
+  fs::create_directories(root / "viode" / "parking_lot");
+  std::ofstream(root / "viode" / "parking_lot" / "3_high.bag") << "x";
+  fs::create_directories(root / "recording_2021-01-07_14-36-17");  // official zip name
+  fs::create_directories(root / "dataset-room3_512_16");
+  missing.clear();
+  const auto found = resolveDatasets({"euroc", "pl-h", "cl2", "room3", "V1_01_easy"}, root.string(), &missing);
+  ASSERT_EQ(found.size(), 4u);
+  EXPECT_EQ(found[0].label, "MH02");
+  EXPECT_EQ(found[0].path, (root / "machine_hall" / "MH_02_easy").string());
+  EXPECT_EQ(found[1].path, (root / "viode" / "parking_lot" / "3_high.bag").string());
+  EXPECT_EQ(found[2].group, "4Seasons");
+  EXPECT_EQ(found[3].group, "TUM-VI");
+  EXPECT_EQ(missing.size(), 10u + 1u);  // the other EuRoC sequences and V1_01_easy
+  EXPECT_TRUE(has(errorOf([&] { resolveDatasets({"MH_06"}, root.string(), nullptr); }), "groups: euroc, viode"));
+  const auto plain = resolveDatasets({kShared + "/fixtures/euroc/V1_01_static95"}, "", nullptr);
+  ASSERT_EQ(plain.size(), 1u);
+  EXPECT_EQ(plain[0].label, "V1_01_static95");
+  fs::remove_all(root);
 }
 
 }  // namespace

@@ -22,6 +22,7 @@
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
 
+#include "gvio/io/euroc_reader.hpp"
 #include "gvio/io/image_io.hpp"
 
 namespace gvio {
@@ -688,6 +689,18 @@ size_t writeRosbag(const std::string& path, DatasetReader& source,
   writeGtUpTo(std::numeric_limits<TimeNs>::max());
   bag.close();
   return frames;
+}
+
+size_t convertToRosbag(const std::string& asl_dir, const std::string& bag_path,
+                       const RosbagWriteOptions& options) {
+  EurocReader reader(asl_dir);
+  std::vector<GroundTruthState> truth;
+  if (reader.groundTruthPath()) truth = readEurocGroundTruth(*reader.groundTruthPath());
+  const fs::path dir = fs::path(bag_path).parent_path();
+  if (!dir.empty()) fs::create_directories(dir);
+  writeKalibrCamchain((dir / "camchain.yaml").string(), reader.calibration().stereo);
+  writeKalibrImu((dir / "imu.yaml").string(), reader.calibration().imu);
+  return writeRosbag(bag_path, reader, truth, options);
 }
 
 }  // namespace gvio

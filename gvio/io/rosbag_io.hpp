@@ -100,4 +100,10 @@ struct RosbagWriteOptions {
 size_t writeRosbag(const std::string& path, DatasetReader& source,
                    const std::vector<GroundTruthState>& truth, const RosbagWriteOptions& options = {});
 
+// An ASL (EuRoC/TUM-VI/gvio sim) folder as a VIODE-style bag at `bag_path`, with its
+// calibration beside it as `camchain.yaml` and `imu.yaml` (Kalibr), which openDataset finds.
+// Ground truth is state_groundtruth_estimate0 (or mocap0) on gt_topic. Returns the frames.
+size_t convertToRosbag(const std::string& asl_dir, const std::string& bag_path,
+                       const RosbagWriteOptions& options = {});
+
 }  // namespace gvio

@@ -45,4 +45,8 @@ size_t writeRosbag(const std::string& path, DatasetReader&, const std::vector<Gr
   missing(path);
 }
 
+size_t convertToRosbag(const std::string&, const std::string& bag_path, const RosbagWriteOptions&) {
+  missing(bag_path);
+}
+
 }  // namespace gvio
