@@ -1,6 +1,10 @@
-// gvio bench --datasets LIST --configs LIST --runs N --out DIR
-// Every dataset x config, N runs each: a Table-I-like accuracy table (ATE per sequence,
-// failures marked, mean, success rate) and a Table-IV-like timing table, as markdown and CSV.
+// gvio bench --datasets LIST [--root DIR] --configs LIST --runs N --out DIR
+// Every dataset x config, N runs each: the paper's Table I layout (ATE per sequence grouped
+// by dataset, failures marked, means, success rates), its Table II layout (per dataset: mean
+// ATE and success rate) and a Table-IV-like timing table, as markdown and CSV. Datasets are
+// paths or names the catalog knows (euroc, viode, 4seasons, tumvi, paper, MH_01_easy, cd-n,
+// ...), looked up under --root.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -10,6 +14,7 @@
 
 #include "apps/commands.hpp"
 #include "apps/run_common.hpp"
+#include "gvio/io/dataset_catalog.hpp"
 
 namespace gvio::cli {
 namespace fs = std::filesystem;
@@ -74,7 +79,13 @@ void addBench(CLI::App& app, ExitCode* rc) {
   auto configs = std::make_shared<std::vector<std::string>>();
   auto runs = std::make_shared<int>(1);
   auto out = std::make_shared<std::string>();
-  cmd->add_option("--datasets", *datasets, "comma-separated dataset folders")->required();
+  auto root = std::make_shared<std::string>();
+  cmd->add_option("--datasets", *datasets,
+                  "comma-separated dataset paths or names: euroc, viode, 4seasons, tumvi, paper "
+                  "(= the paper's table), or single sequences (MH_01_easy/MH01, city_day/0_none/cd-n, "
+                  "oldtown_<date>/ot1, room1)")
+      ->required();
+  cmd->add_option("--root", *root, "folder holding the standard downloads (for dataset names)");
   cmd->add_option("--configs", *configs,
                   "comma-separated configs: 'default', a preset .yaml, or "
                   "'label:key=value;key=value' (overrides on the default preset)")
@@ -87,12 +98,21 @@ void addBench(CLI::App& app, ExitCode* rc) {
     fs::create_directories(*out);
     std::vector<BenchConfig> cfgs;
     for (const auto& s : *configs) cfgs.push_back(parseConfigSpec(s));
-    const auto sets = split(*datasets, ',');
+    std::vector<std::string> missing;
+    const std::vector<CatalogEntry> entries = resolveDatasets(split(*datasets, ','), *root, &missing);
+    for (const auto& m : missing) std::fprintf(stderr, "bench: not found under '%s': %s\n", root->c_str(), m.c_str());
+    if (entries.empty()) throw std::runtime_error("bench: none of the datasets was found");
+    std::vector<std::string> sets;
+    std::map<std::string, std::string> label_of;  // path -> column label
+    for (const auto& e : entries) {
+      sets.push_back(e.path);
+      label_of[e.path] = e.label;
+    }
     std::map<std::pair<std::string, std::string>, Cell> cells;
     std::ofstream raw(fs::path(*out) / "runs.csv");
     raw << "dataset,config,run,success,ate_rmse_m,frames,with_pose,failures,fps,wall_s\n";
     for (const auto& ds : sets) {
-      const std::string ds_name = fs::path(ds).filename().string();
+      const std::string ds_name = label_of[ds];
       for (const auto& c : cfgs) {
         for (int r = 0; r < *runs && !stop->load(); ++r) {
           RunRequest req;
@@ -123,8 +143,8 @@ void addBench(CLI::App& app, ExitCode* rc) {
     md << "| config |";
     csv << "config";
     for (const auto& ds : sets) {
-      md << " " << fs::path(ds).filename().string() << " |";
-      csv << "," << fs::path(ds).filename().string();
+      md << " " << label_of[ds] << " |";
+      csv << "," << label_of[ds];
     }
     md << " mean | success |\n|---|";
     csv << ",mean,success_rate\n";
@@ -136,7 +156,7 @@ void addBench(CLI::App& app, ExitCode* rc) {
       double sum = 0;
       int n = 0, ok_runs = 0, all_runs = 0;
       for (const auto& ds : sets) {
-        const Cell& cell = cells[{fs::path(ds).filename().string(), c.label}];
+        const Cell& cell = cells[{label_of[ds], c.label}];
         md << " " << fmtAte(cell) << " |";
         csv << "," << fmtAte(cell);
         for (double a : cell.ate) sum += a, ++n;
@@ -149,8 +169,75 @@ void addBench(CLI::App& app, ExitCode* rc) {
       md << b << "\n";
       csv << "," << (n ? std::to_string(sum / n) : "X") << "," << (all_runs ? double(ok_runs) / all_runs : 0) << "\n";
     }
-    md << "\nATE RMSE in metres after SE(3) alignment, mean over successful runs; "
-          "X: every run failed; *: some runs failed (success = poses for >= 90% of frames).\n";
+    // Table I: the same cells grouped by dataset, each group followed by its mean and success
+    // rate, as in the paper's unified table.
+    std::vector<std::string> groups;
+    for (const auto& e : entries)
+      if (std::find(groups.begin(), groups.end(), e.group) == groups.end()) groups.push_back(e.group);
+    std::ofstream t1(fs::path(*out) / "table1.md"), t2(fs::path(*out) / "table2.md");
+    t1 << "| |";
+    for (const auto& g : groups) {
+      for (const auto& e : entries)
+        if (e.group == g) t1 << " " << (g.empty() ? "other" : g) << " |";
+      t1 << " " << (g.empty() ? "other" : g) << " mean | SR |";
+    }
+    t1 << "\n| config |";
+    for (const auto& g : groups) {
+      for (const auto& e : entries)
+        if (e.group == g) t1 << " " << e.label << " |";
+      t1 << " | |";
+    }
+    t1 << "\n|---|";
+    for (const auto& g : groups) {
+      for (const auto& e : entries)
+        if (e.group == g) t1 << "---|";
+      t1 << "---|---|";
+    }
+    t1 << "\n";
+    t2 << "| config |";
+    for (const auto& g : groups) t2 << " " << (g.empty() ? "other" : g) << " ATE (SR) |";
+    t2 << "\n|---|";
+    for (size_t i = 0; i < groups.size(); ++i) t2 << "---|";
+    t2 << "\n";
+    for (const auto& c : cfgs) {
+      t1 << "| " << c.label << " |";
+      t2 << "| " << c.label << " |";
+      for (const auto& g : groups) {
+        double sum = 0;
+        int n = 0, ok_runs = 0, all_runs = 0;
+        for (const auto& e : entries) {
+          if (e.group != g) continue;
+          const Cell& cell = cells[{e.label, c.label}];
+          t1 << " " << fmtAte(cell) << " |";
+          if (!cell.ate.empty()) {
+            double m = 0;
+            for (double a : cell.ate) m += a;
+            sum += m / cell.ate.size();
+            ++n;
+          }
+          ok_runs += cell.runs - cell.failures;
+          all_runs += cell.runs;
+        }
+        char b[96];
+        std::snprintf(b, sizeof(b), " %s | %.0f%% |", n ? std::to_string(sum / n).substr(0, 6).c_str() : "X",
+                      all_runs ? 100.0 * ok_runs / all_runs : 0.0);
+        t1 << b;
+        std::snprintf(b, sizeof(b), " %s (%.0f%%) |", n ? std::to_string(sum / n).substr(0, 6).c_str() : "X",
+                      all_runs ? 100.0 * ok_runs / all_runs : 0.0);
+        t2 << b;
+      }
+      t1 << "\n";
+      t2 << "\n";
+    }
+    const std::string legend =
+        "\nATE RMSE in metres after SE(3) alignment, mean over successful runs; "
+        "X: every run failed; *: some runs failed (success = poses for >= 90% of frames). "
+        "Group means are over the sequences with a successful run; SR = successful runs / runs.\n";
+    std::string not_found;
+    for (const auto& m : missing) not_found += (not_found.empty() ? "" : ", ") + m;
+    md << legend;
+    t1 << legend << (not_found.empty() ? "" : "Not found (not run): " + not_found + "\n");
+    t2 << legend << (not_found.empty() ? "" : "Not found (not run): " + not_found + "\n");
     // Table IV: per-module timing (mean ms per call, averaged over runs and datasets).
     std::ofstream tmd(fs::path(*out) / "timing.md");
     tmd << "| timer |";
@@ -176,8 +263,8 @@ void addBench(CLI::App& app, ExitCode* rc) {
       }
       tmd << "\n";
     }
-    std::printf("wrote %s/table.md, table.csv, timing.md, runs.csv\n", out->c_str());
-    std::ifstream show(fs::path(*out) / "table.md");
+    std::printf("wrote %s/table1.md, table2.md, table.md, table.csv, timing.md, runs.csv\n", out->c_str());
+    std::ifstream show(fs::path(*out) / "table1.md");
     std::printf("%s", std::string(std::istreambuf_iterator<char>(show), {}).c_str());
     rc->value = stop->load() ? 130 : 0;
   });

@@ -1,8 +1,12 @@
-// `gvio sim`: a synthetic stereo-inertial sequence in EuRoC's layout (docs/simulator.md).
+// `gvio sim`: a synthetic stereo-inertial sequence in EuRoC's layout (docs/simulator.md), or
+// as a VIODE-style ROS 1 bag (--format rosbag).
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
 #include <memory>
 
 #include "apps/commands.hpp"
+#include "gvio/io/rosbag_io.hpp"
 #include "gvio/sim/simulator.hpp"
 
 namespace gvio::cli {
@@ -13,6 +17,7 @@ void addSim(CLI::App& app, ExitCode* rc) {
   struct Args {
     sim::SimOptions o;
     std::string scene = "room", motion = "medium", degrade;
+    std::string format = "asl", compression = "none";
   };
   auto args = std::make_shared<Args>();
   cmd->add_option("--out", args->o.out_dir, "Output folder (gets mav0/ and README.md)")->required();
@@ -34,12 +39,48 @@ void addSim(CLI::App& app, ExitCode* rc) {
   cmd->add_option("--standstill", args->o.standstill_s, "Seconds standing still at the start")
       ->capture_default_str();
   cmd->add_option("--threads", args->o.threads, "Rendering threads")->capture_default_str();
+  cmd->add_option("--format", args->format,
+                  "asl (EuRoC folders) | rosbag (VIODE-style <out>/sequence.bag: /cam0/image_raw, "
+                  "/cam1/image_raw bgr8, /imu0, /odometry truth; camchain.yaml + imu.yaml beside)")
+      ->check(CLI::IsMember({"asl", "rosbag"}))
+      ->capture_default_str();
+  cmd->add_option("--compression", args->compression, "rosbag chunks: none | bz2 | lz4")
+      ->check(CLI::IsMember({"none", "bz2", "lz4"}))
+      ->capture_default_str();
   cmd->callback([args, rc] {
     sim::SimOptions o = args->o;
     o.scene = sim::parseSceneKind(args->scene);
     o.motion = sim::parseMotionPreset(args->motion);
     o.degradations = sim::parseDegradations(args->degrade);
+    namespace fs = std::filesystem;
+    const bool bag = args->format == "rosbag";
+    if (bag && !rosbagSupported())
+      throw std::runtime_error("--format rosbag: gvio was built without the ROS 1 bag libraries");
+    const std::string final_dir = o.out_dir;
+    if (bag) o.out_dir = (fs::path(final_dir) / "asl.tmp").string();
     const sim::SimSummary s = sim::simulate(o);
+    if (bag) {
+      // Simulate in ASL, then convert: the bag holds the same images, IMU and truth.
+      RosbagWriteOptions w;
+      w.compression = args->compression;
+      const std::string path = (fs::path(final_dir) / "sequence.bag").string();
+      convertToRosbag(o.out_dir, path, w);
+      std::string readme;
+      {
+        std::ifstream in(fs::path(o.out_dir) / "README.md");
+        readme.assign(std::istreambuf_iterator<char>(in), {});
+      }
+      for (size_t at; (at = readme.find("mav0/state_groundtruth_estimate0/data.csv")) != std::string::npos;)
+        readme.replace(at, 41, "/odometry in sequence.bag");
+      std::ofstream(fs::path(final_dir) / "README.md") << readme;
+      std::ofstream(fs::path(final_dir) / "README.md", std::ios::app)
+          << "\nWritten as a VIODE-style ROS 1 bag (`gvio sim --format rosbag`): sequence.bag "
+             "(topics /cam0/image_raw, /cam1/image_raw [bgr8], /imu0, /odometry [ground truth], "
+             "chunks " << args->compression << "), calibration in camchain.yaml and imu.yaml "
+             "(Kalibr). Run: gvio run --dataset " << path << " --out OUT\n";
+      fs::remove_all(o.out_dir);
+      o.out_dir = path;
+    }
     std::printf(
         "gvio sim: wrote %s: %d stereo frames, %zu IMU samples; %s; mean speed %.2f m/s, max "
         "angular rate %.2f rad/s; setup %.1f s, rendering %.1f s (%.1f ms per image)\n",

@@ -6,7 +6,7 @@
 #include <filesystem>
 #include <fstream>
 
-#include "gvio/io/euroc_reader.hpp"
+#include "gvio/io/dataset_open.hpp"
 
 #ifndef GVIO_DEFAULT_CONFIG_DIR
 #define GVIO_DEFAULT_CONFIG_DIR "configs"
@@ -26,9 +26,9 @@ const std::atomic<bool>* installStopHandler() {
   return &g_stop;
 }
 
-std::unique_ptr<DatasetReader> openDataset(const std::string& path) {
+std::unique_ptr<DatasetReader> openDataset(const std::string& path, const DatasetConfig& cfg) {
   if (!fs::exists(path)) throw std::runtime_error(path + ": dataset not found");
-  return std::make_unique<EurocReader>(path);
+  return gvio::openDataset(path, cfg, configDir());
 }
 
 std::string configDir() {
@@ -37,14 +37,28 @@ std::string configDir() {
 }
 
 std::string defaultPreset(const std::string& dataset) {
-  // The simulator leaves a README.md naming itself beside mav0/.
+  // The simulator leaves a README.md naming itself beside mav0/ (or beside its bag).
   bool simulated = false;
-  for (const fs::path p : {fs::path(dataset) / "README.md", fs::path(dataset) / ".." / "README.md"}) {
+  const fs::path folder = fs::is_regular_file(dataset) ? fs::path(dataset).parent_path() : fs::path(dataset);
+  for (const fs::path p : {folder / "README.md", folder / ".." / "README.md"}) {
     std::ifstream in(p);
     std::string first;
     if (in && std::getline(in, first) && first.find("gvio sim") != std::string::npos) simulated = true;
   }
-  const fs::path preset = fs::path(configDir()) / (simulated ? "sim.yaml" : "euroc.yaml");
+  std::string name = "euroc.yaml";
+  if (simulated) {
+    name = "sim.yaml";
+  } else {
+    std::string format;
+    try {
+      format = detectDatasetFormat(dataset);
+    } catch (const std::exception&) {
+    }
+    if (format == "tumvi") name = "tumvi.yaml";
+    if (format == "4seasons") name = "4seasons.yaml";
+    if (format == "rosbag") name = "viode.yaml";
+  }
+  const fs::path preset = fs::path(configDir()) / name;
   return fs::exists(preset) ? preset.string() : "";
 }
 
@@ -54,7 +68,7 @@ RunOutcome runDataset(const RunRequest& req, const std::atomic<bool>* stop) {
   out.preset_used = req.preset.empty() ? defaultPreset(req.dataset) : req.preset;
   ConfigSchema schema = loadSystemConfig(&cfg, out.preset_used, req.overrides);
   if (req.quiet) cfg.pipeline.progress = false;
-  auto reader = openDataset(req.dataset);
+  auto reader = cli::openDataset(req.dataset, cfg.dataset);
   for (const auto& w : reader->warnings()) std::fprintf(stderr, "gvio: warning: %s\n", w.c_str());
   std::string gt = req.gt;
   if (gt.empty() && reader->groundTruthPath()) gt = *reader->groundTruthPath();

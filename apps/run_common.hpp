@@ -13,12 +13,14 @@
 
 namespace gvio::cli {
 
-// Opens the dataset at `path` (an ASL folder with mav0/, or mav0 itself). Throws with a
-// message naming what is missing.
-std::unique_ptr<DatasetReader> openDataset(const std::string& path);
+// Opens the dataset at `path`: an EuRoC/TUM-VI ASL folder (or mav0 itself), a 4Seasons
+// recording, or a ROS 1 bag, as detected or named by cfg.format. Throws with a message
+// naming what is missing.
+std::unique_ptr<DatasetReader> openDataset(const std::string& path, const DatasetConfig& cfg);
 
 // The preset `gvio run` picks when no --config is given: configs/sim.yaml for a dataset the
-// simulator wrote, configs/euroc.yaml for other ASL folders. "" if the file is not found.
+// simulator wrote, else by detected layout: tumvi.yaml, 4seasons.yaml, viode.yaml (ROS
+// bags), euroc.yaml. "" if the file is not found.
 std::string defaultPreset(const std::string& dataset);
 // Directory holding the presets: $GVIO_CONFIG_DIR, else the source tree's configs/.
 std::string configDir();

@@ -147,3 +147,17 @@ mapping:
   render_near_m: 0.2  # renderer near plane (camera z, m)
   render_frustum_margin: 0.15  # Gaussians whose centre projects beyond the image enlarged by this fraction are culled
   render_threads: 1  # renderer threads (tiles are independent)
+dataset:
+  format: "auto"  # dataset layout (auto: detected from the path) (auto|euroc|tumvi|4seasons|rosbag)
+  calibration: ""  # Kalibr camchain for datasets without their own ("": the dataset's; relative to the config folder)
+  imu_calibration: ""  # Kalibr IMU yaml ("": the dataset's, or the imu_* values below)
+  cam0_topic: "/cam0/image_raw"  # ROS bag: left image topic (sensor_msgs/Image)
+  cam1_topic: "/cam1/image_raw"  # ROS bag: right image topic (sensor_msgs/Image)
+  imu_topic: "/imu0"  # ROS bag: IMU topic (sensor_msgs/Imu)
+  gt_topic: "/odometry"  # ROS bag: ground-truth topic (nav_msgs/Odometry, PoseStamped or TransformStamped; "": none)
+  stereo_tolerance_s: 0.001  # left and right stamps within this are one stereo pair (s)
+  fourseasons_images: "undistorted"  # 4Seasons: rectified pinhole images or the raw fisheye ones (undistorted|distorted)
+  imu_gyro_noise_density: 0.0  # gyro noise density (rad/s/sqrt(Hz)); 0: the dataset's calibration
+  imu_gyro_random_walk: 0.0  # gyro random walk (rad/s^2/sqrt(Hz)); 0: the dataset's calibration
+  imu_accel_noise_density: 0.0  # accel noise density (m/s^2/sqrt(Hz)); 0: the dataset's calibration
+  imu_accel_random_walk: 0.0  # accel random walk (m/s^3/sqrt(Hz)); 0: the dataset's calibration

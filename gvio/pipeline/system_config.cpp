@@ -28,6 +28,7 @@ void bindSystemConfig(ConfigSchema& s, SystemConfig* c) {
   bindSearaftConfig(s, &c->searaft, "searaft");
   bindBackendConfig(s, &c->backend);
   bindMappingConfig(s, &c->mapping, "mapping");
+  bindDatasetConfig(s, &c->dataset, "dataset");
 }
 
 ConfigSchema loadSystemConfig(SystemConfig* cfg, const std::string& preset_path,

@@ -7,6 +7,7 @@
 #include "gvio/backend/backend_config.hpp"
 #include "gvio/core/config.hpp"
 #include "gvio/frontend/frontend_config.hpp"
+#include "gvio/io/dataset_config.hpp"
 #include "gvio/mapping/mapping_config.hpp"
 
 namespace gvio {
@@ -36,6 +37,7 @@ struct SystemConfig {
   SearaftConfig searaft;
   BackendConfig backend;
   MappingConfig mapping;
+  DatasetConfig dataset;  // how the dataset is opened (layout, calibration, bag topics)
 };
 
 void bindSystemConfig(ConfigSchema& schema, SystemConfig* cfg);
