@@ -71,7 +71,18 @@ RunOutcome runDataset(const RunRequest& req, const std::atomic<bool>* stop) {
   auto reader = cli::openDataset(req.dataset, cfg.dataset);
   for (const auto& w : reader->warnings()) std::fprintf(stderr, "gvio: warning: %s\n", w.c_str());
   std::string gt = req.gt;
-  if (gt.empty() && reader->groundTruthPath()) gt = *reader->groundTruthPath();
+  if (gt.empty() && reader->groundTruthPath()) {
+    gt = *reader->groundTruthPath();
+    // Ground truth the reader converted (a bag's /odometry, 4Seasons' GNSS poses in the IMU
+    // frame) lives in a temporary file: keep a copy with the outputs, for `gvio eval`.
+    const std::string ds = fs::weakly_canonical(req.dataset).string();
+    if (!req.no_write && fs::weakly_canonical(gt).string().rfind(ds, 0) != 0) {
+      fs::create_directories(req.out_dir);
+      const fs::path copy = fs::path(req.out_dir) / "groundtruth.txt";
+      fs::copy_file(gt, copy, fs::copy_options::overwrite_existing);
+      gt = copy.string();
+    }
+  }
   Runner runner(cfg, reader->calibration());
   out.result = runner.run(*reader, stop);
   if (!req.no_write) {
