@@ -53,7 +53,7 @@ std::string detectDatasetFormat(const std::string& path) {
     throw std::runtime_error(path + ": a file that is not a .bag; datasets are ASL folders (EuRoC, "
                              "TUM-VI), 4Seasons recording folders or ROS 1 .bag files");
   }
-  if (fs::is_regular_file(p / "times.txt") &&
+  if ((fs::is_regular_file(p / "times.txt") || fs::is_regular_file(p / "undistorted_images" / "times.txt")) &&
       (fs::is_directory(p / "undistorted_images") || fs::is_directory(p / "distorted_images")))
     return "4seasons";
   const fs::path mav0 = mav0Of(p);

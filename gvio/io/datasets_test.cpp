@@ -282,6 +282,10 @@ TEST(FourSeasons, BadInputNamesTheFileAndLine) {
   broken("calib/undistorted_calib_0.txt", "Fisheye62 1 1 1 1\n800 400\n", "unknown camera model 'Fisheye62'");
   broken("calib/undistorted_calib_stereo.txt", "2 0 0 -0.3\n0 1 0 0\n0 0 1 0\n0 0 0 1\n", "not a rigid transform");
   broken("calib/undistorted_calib_stereo.txt", "1 0 0\n", "expected a 4x4");
+  // The image download's trimmed undistorted_images/times.txt is preferred when present.
+  std::ofstream(d.rec / "undistorted_images" / "times.txt") << k4s0 << " 1.0 0.1\n" << (k4s0 + 33000000) << " 1.033 0.1\n";
+  EXPECT_EQ(openDataset(d.rec.string(), cfg)->numFrames(), 2u);
+  fs::remove(d.rec / "undistorted_images" / "times.txt");
   // A missing GNSSPoses.txt is not an error: the run has no ATE, and says so.
   fs::remove(d.rec / "GNSSPoses.txt");
   auto r = openDataset(d.rec.string(), cfg);

@@ -101,11 +101,11 @@ FourSeasonsReader::FourSeasonsReader(const std::string& recording, const FourSea
   if (!fs::is_directory(p)) throw std::runtime_error(recording + ": no such 4Seasons recording folder");
   dir_ = (p.filename().empty() ? p.parent_path() : p).string();
   name_ = fs::path(dir_).filename().string();
-  for (const char* f : {"times.txt", "imu.txt"}) {
-    if (!fs::is_regular_file(fs::path(dir_) / f))
-      throw std::runtime_error((fs::path(dir_) / f).string() + ": missing file (4Seasons recording needs times.txt and imu.txt)");
-  }
   image_dir_ = (fs::path(dir_) / (opt_.distorted ? "distorted_images" : "undistorted_images")).string();
+  if (!fs::is_regular_file(fs::path(dir_) / "imu.txt"))
+    throw std::runtime_error((fs::path(dir_) / "imu.txt").string() + ": missing file (the _imu_gnss.zip download)");
+  if (!fs::is_regular_file(fs::path(dir_) / "times.txt") && !fs::is_regular_file(fs::path(image_dir_) / "times.txt"))
+    throw std::runtime_error((fs::path(dir_) / "times.txt").string() + ": missing file (frame timestamps)");
   for (const char* cam : {"cam0", "cam1"}) {
     if (!fs::is_directory(fs::path(image_dir_) / cam)) {
       throw std::runtime_error((fs::path(image_dir_) / cam).string() + ": missing folder (" +
@@ -176,7 +176,10 @@ void FourSeasonsReader::readCalibration() {
 }
 
 void FourSeasonsReader::readTimes() {
-  const std::string path = dir_ + "/times.txt";
+  // The image download carries its own trimmed times.txt (DM-VIO uses that one); the
+  // recording's lists extra frames, which are filtered against the images either way.
+  const std::string trimmed = image_dir_ + "/times.txt";
+  const std::string path = fs::is_regular_file(trimmed) ? trimmed : dir_ + "/times.txt";
   std::vector<size_t> ln;
   const auto lines = dataLines(path, &ln);
   for (size_t i = 0; i < lines.size(); ++i) {
