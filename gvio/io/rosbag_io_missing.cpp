@@ -16,6 +16,11 @@ namespace {
 
 bool rosbagSupported() { return false; }
 std::vector<BagTopicInfo> listBagTopics(const std::string& path) { missing(path); }
+std::vector<ImuSample> readBagImu(const std::string& path, const std::string&, std::vector<std::string>*) {
+  missing(path);
+}
+std::vector<StampedPose> readBagPoses(const std::string& path, const std::string&) { missing(path); }
+std::vector<BagImage> readBagImages(const std::string& path, const std::string&, size_t) { missing(path); }
 
 struct RosbagReader::Impl {};
 RosbagReader::RosbagReader(const std::string& bag_path, const RigCalibration&,
