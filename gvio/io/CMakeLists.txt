@@ -35,6 +35,8 @@ if(GVIO_WITH_ROSBAG)
     set(gvio_rosbag_found TRUE)
     message(STATUS "gvio: ROS bag support ON (Debian ROS 1 libraries)")
   endif()
+else()
+  message(STATUS "gvio: ROS bag support OFF (GVIO_WITH_ROSBAG=OFF)")
 endif()
 
 if(gvio_rosbag_found)
