@@ -16,5 +16,6 @@ void addFrontend(CLI::App& app, ExitCode* rc);
 void addBench(CLI::App& app, ExitCode* rc);
 void addDemo(CLI::App& app, ExitCode* rc);
 void addRender(CLI::App& app, ExitCode* rc);
+void addFlow(CLI::App& app, ExitCode* rc);
 
 }  // namespace gvio::cli

@@ -15,6 +15,7 @@ int main(int argc, char** argv) {
   gvio::cli::addBench(app, &rc);
   gvio::cli::addDemo(app, &rc);
   gvio::cli::addRender(app, &rc);
+  gvio::cli::addFlow(app, &rc);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -1,4 +1,5 @@
 #include "apps/run_common.hpp"
+#include "apps/learned_hooks.hpp"
 
 #include <csignal>
 #include <cstdio>
@@ -84,6 +85,8 @@ RunOutcome runDataset(const RunRequest& req, const std::atomic<bool>* stop) {
     }
   }
   Runner runner(cfg, reader->calibration());
+  const LearnedHooks learned = learnedHooks(cfg.searaft);
+  runner.setLearned(learned.stereo, learned.temporal);
   out.result = runner.run(*reader, stop);
   if (!req.no_write) {
     out.outputs = writeRunOutputs(req.out_dir, out.result, schema, req.dataset, gt);

@@ -4,11 +4,13 @@
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <fstream>
 #include <limits>
 #include <stdexcept>
+#include <thread>
 
 namespace gvio::searaft {
 
@@ -68,13 +70,19 @@ FlowEngine::FlowEngine(const std::string& weights_path, const std::string& model
   auto net = std::make_shared<Network>(modelConfig(model));
   net->load(SafetensorsFile::read(weights_path));
   net_ = net;
-  if (opt_.threads > 0) at::set_num_threads(opt_.threads);
+  setThreads(opt_.threads);
+}
+
+void setThreads(int threads) {
+  // Debian's LibTorch starts with one intra-op thread; 0 = every core.
+  const int n = threads > 0 ? threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  if (at::get_num_threads() != n) at::set_num_threads(n);
 }
 
 FlowEngine::FlowEngine(std::shared_ptr<const Network> net, const FlowOptions& opt)
     : net_(std::move(net)), opt_(opt) {
   if (!net_ || !net_->loaded()) throw std::invalid_argument("FlowEngine: network not loaded");
-  if (opt_.threads > 0) at::set_num_threads(opt_.threads);
+  setThreads(opt_.threads);
 }
 
 FlowEngine::Prepared FlowEngine::prepare(const at::Tensor& raw) const {
@@ -165,22 +173,35 @@ at::Tensor FlowEngine::cachedFeatures(const cv::Mat& img, const Prepared& p) {
   return f;
 }
 
+void FlowEngine::prime(const cv::Mat& img) {
+  at::NoGradGuard no_grad;
+  cachedFeatures(img, prepare(imageToTensor(img)));
+}
+
 FlowResult FlowEngine::compute(const cv::Mat& a, const cv::Mat& b, double norm_eps) {
   if (a.size() != b.size()) throw std::invalid_argument("SEA-RAFT: images differ in size");
   at::NoGradGuard no_grad;
+  const auto t0 = std::chrono::steady_clock::now();
+  Timing feat;
   const Prepared pa = prepare(imageToTensor(a)), pb = prepare(imageToTensor(b));
   at::Tensor f1, f2;
   if (opt_.iters > 0 && opt_.feature_cache > 0) {
+    const auto tf = std::chrono::steady_clock::now();
     f1 = cachedFeatures(a, pa);
     f2 = cachedFeatures(b, pb);
+    feat.features = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - tf).count();
   }
   const NetOutput o = net_->forward(pa.img, pb.img, opt_.iters, {opt_.iters}, f1, f2);
+  last_timing_ = o.timing;
+  last_timing_.features += feat.features;
   const size_t k = static_cast<size_t>(opt_.iters);
   FlowResult r;
   r.flow = toMat(finish(o.flow[k], pa.top, pa.left, pa.H, pa.W, opt_.scale, a.rows, a.cols, true));
   r.info = toMat(finish(o.info[k], pa.top, pa.left, pa.H, pa.W, opt_.scale, a.rows, a.cols, false));
   uncertaintyFromInfo(r.info, net_->config(), norm_eps, std::ldexp(1.0, -opt_.scale), &r.sigma,
                       &r.sigma_hat, &r.variance);
+  const double all = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  last_prepost_ms_ = all - last_timing_.total();
   return r;
 }
 

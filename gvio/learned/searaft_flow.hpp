@@ -60,6 +60,13 @@ class FlowEngine {
   NetOutput forwardTensors(const at::Tensor& img1, const at::Tensor& img2, int iters,
                            Trace* trace = nullptr) const;
 
+  // Computes and caches an image's features (e.g. frame k before the pair (k, k+1)).
+  void prime(const cv::Mat& img);
+  void clearCache() { cache_.clear(); }
+  // Timing of the last compute() (network parts, ms) and its pre/post-processing (ms).
+  const Timing& lastTiming() const { return last_timing_; }
+  double lastPrePostMs() const { return last_prepost_ms_; }
+
   const Network& network() const { return *net_; }
   const FlowOptions& options() const { return opt_; }
   int cacheHits() const { return cache_hits_; }
@@ -77,7 +84,12 @@ class FlowEngine {
   FlowOptions opt_;
   std::list<std::pair<uint64_t, at::Tensor>> cache_;
   int cache_hits_ = 0;
+  Timing last_timing_;
+  double last_prepost_ms_ = 0;
 };
+
+// LibTorch intra-op threads: n > 0, or every core for 0 (Debian's LibTorch defaults to 1).
+void setThreads(int threads);
 
 // The message of the missing-weights error (also printed by `gvio flow`).
 std::string missingWeightsMessage(const std::string& path);

@@ -3,9 +3,12 @@
 #include <ATen/Parallel.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cctype>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
+#include <limits>
 #include <map>
 #include <set>
 #include <sstream>
@@ -31,6 +34,16 @@ ModelConfig modelConfig(const std::string& name) {
 }
 
 namespace {
+
+// Accumulates the wall time since construction / the last lap into *slot.
+struct Lap {
+  std::chrono::steady_clock::time_point t = std::chrono::steady_clock::now();
+  void to(double* slot) {
+    const auto now = std::chrono::steady_clock::now();
+    *slot += std::chrono::duration<double, std::milli>(now - t).count();
+    t = now;
+  }
+};
 
 at::Tensor reluInPlace(at::Tensor t) { return t.relu_(); }
 
@@ -58,6 +71,7 @@ Network::Network(const ModelConfig& cfg) : cfg_(cfg) {
   };
   for (Encoder* e : {&cnet_, &fnet_}) {
     conv(&e->conv1, 2, 3);
+    e->conv1.channels_last = true;  // same numbers as NCHW, 9x faster
     int in = cfg_.initial_dim;
     for (int s = 0; s < 3; ++s) {
       e->layers[s].resize(static_cast<size_t>(cfg_.blocks[s]));
@@ -68,6 +82,10 @@ Network::Network(const ModelConfig& cfg) : cfg_(cfg) {
         conv(&bl.conv2, 1, 1);
         bl.has_down = b == 0 && (stride != 1 || in != cfg_.block_dims[s]);
         conv(&bl.down, stride, 0);
+        // 64 channels at 1/2 resolution: oneDNN's NCHW kernels run 4-5x slower than NHWC.
+        // Elsewhere NCHW is as fast and its rounding is closer to the official model's
+        // (NHWC 3x3 kernels err ~3x more against float64).
+        bl.conv1.channels_last = bl.conv2.channels_last = s == 0;
         in = cfg_.block_dims[s];
       }
     }
@@ -238,14 +256,32 @@ void Network::load(const SafetensorsFile& file) {
 }
 
 void Network::fold() {
-  auto plain = [](Conv* c) {
-    c->fw = c->w;
+  auto fmt = [](const Conv& c) {
+    return c.channels_last ? at::MemoryFormat::ChannelsLast : at::MemoryFormat::Contiguous;
+  };
+  auto plain = [&](Conv* c) {
+    c->fw = c->w.contiguous(fmt(*c));
     c->fb = c->b;
   };
-  auto withBn = [](Conv* c, const BN& bn) {
-    const at::Tensor s = bn.w / at::sqrt(bn.var + 1e-5);
-    c->fw = (c->w * s.view({-1, 1, 1, 1})).contiguous();
-    c->fb = ((c->b - bn.mean) * s + bn.b).contiguous();
+  static const bool kFold = [] {
+    const char* e = std::getenv("GVIO_SEARAFT_FOLD");
+    return !(e && std::string(e) == "0");
+  }();
+  auto withBn = [&](Conv* c, const BN& bn) {
+    if (!kFold) {
+      plain(c);
+      c->bn = &bn;
+      return;
+    }
+    // In double, rounded once to float: the folded layer differs from conv -> BN only by
+    // float reassociation.
+    const at::Tensor s = bn.w.to(at::kDouble) / at::sqrt(bn.var.to(at::kDouble) + 1e-5);
+    c->fw = (c->w.to(at::kDouble) * s.view({-1, 1, 1, 1}))
+                .to(at::kFloat)
+                .contiguous(fmt(*c));
+    c->fb = ((c->b.to(at::kDouble) - bn.mean.to(at::kDouble)) * s + bn.b.to(at::kDouble))
+                .to(at::kFloat)
+                .contiguous();
   };
   for (Encoder* e : {&cnet_, &fnet_}) {
     withBn(&e->conv1, e->bn1);
@@ -263,11 +299,30 @@ void Network::fold() {
   for (ConvNext& r : refine_) {
     plain(&r.dw);
     plain(&r.final);
+    r.pw1.w = r.pw1_w.view({r.pw1_w.size(0), r.pw1_w.size(1), 1, 1});
+    r.pw1.b = r.pw1_b;
+    r.pw2.w = r.pw2_w.view({r.pw2_w.size(0), r.pw2_w.size(1), 1, 1});
+    r.pw2.b = r.pw2_b;
+    plain(&r.pw1);
+    plain(&r.pw2);
+    r.gamma4 = r.gamma.view({1, -1, 1, 1});
   }
 }
 
 at::Tensor Network::Conv::operator()(const at::Tensor& x) const {
-  return at::conv2d(x, fw, fb, {stride, stride}, {pad, pad}, {1, 1}, groups);
+  // oneDNN directly: at::conv2d sends 1x1 convolutions of a single image on one thread to a
+  // plain GEMM at a fifth of the speed. NHWC where it is much faster (see the constructor).
+  static const bool kOneDnn = at::hasMKLDNN();
+  if (bn) {
+    const at::Tensor y = at::conv2d(x, fw, fb, {stride, stride}, {pad, pad}, {1, 1}, groups);
+    return at::batch_norm(y, bn->w, bn->b, bn->mean, bn->var, false, 0.1, 1e-5, false);
+  }
+  const at::MemoryFormat f =
+      channels_last ? at::MemoryFormat::ChannelsLast : at::MemoryFormat::Contiguous;
+  if (kOneDnn)
+    return at::mkldnn_convolution(x.contiguous(f), fw, fb, {pad, pad}, {stride, stride}, {1, 1},
+                                  groups);
+  return at::conv2d(x.contiguous(f), fw, fb, {stride, stride}, {pad, pad}, {1, 1}, groups);
 }
 
 at::Tensor Network::encode(const Encoder& e, const at::Tensor& x) const {
@@ -317,12 +372,13 @@ at::Tensor Network::corrLookup(const at::Tensor& fmap1, const std::vector<at::Te
   const int L = static_cast<int>(pyramid.size());
   const float inv_sqrt_c = 1.0f / std::sqrt(static_cast<float>(C));
   // Channels-last copies: one contiguous C-vector per pixel.
-  const at::Tensor f1 = fmap1[0].reshape({C, hw}).t().contiguous();
+  // (A no-op for the channels-last maps the encoder returns.)
+  const at::Tensor f1 = fmap1.permute({0, 2, 3, 1}).reshape({hw, C}).contiguous();
   std::vector<at::Tensor> f2(L);
   std::vector<int64_t> hs(L), ws(L);
   for (int l = 0; l < L; ++l) {
     hs[l] = pyramid[l].size(2), ws[l] = pyramid[l].size(3);
-    f2[l] = pyramid[l][0].reshape({C, hs[l] * ws[l]}).t().contiguous();
+    f2[l] = pyramid[l].permute({0, 2, 3, 1}).reshape({hs[l] * ws[l], C}).contiguous();
   }
   const at::Tensor cc = coords[0].contiguous();
   const float* cx = cc.data_ptr<float>();
@@ -374,12 +430,52 @@ at::Tensor Network::corrLookup(const at::Tensor& fmap1, const std::vector<at::Te
 std::pair<at::Tensor, at::Tensor> Network::upsample(const at::Tensor& flow8,
                                                     const at::Tensor& info8,
                                                     const at::Tensor& mask) {
+  // Per output pixel (8y+i, 8x+j): softmax over the 9 mask channels k*64 + i*8 + j at cell
+  // (y, x), then the weighted sum of the 3x3 neighbourhood of cells (zero outside, k row-major
+  // over dy, dx), flow scaled by 8. The official unfold/softmax/sum/permute in one pass.
   const int64_t N = info8.size(0), C = info8.size(1), H = info8.size(2), W = info8.size(3);
-  const at::Tensor m = at::softmax(mask.view({N, 1, 9, 8, 8, H, W}), 2);
-  at::Tensor uf = at::im2col(flow8 * 8, {3, 3}, {1, 1}, {1, 1}, {1, 1}).view({N, 2, 9, 1, 1, H, W});
-  at::Tensor ui = at::im2col(info8, {3, 3}, {1, 1}, {1, 1}, {1, 1}).view({N, C, 9, 1, 1, H, W});
-  uf = at::sum(m * uf, 2).permute({0, 1, 4, 2, 5, 3}).reshape({N, 2, 8 * H, 8 * W});
-  ui = at::sum(m * ui, 2).permute({0, 1, 4, 2, 5, 3}).reshape({N, C, 8 * H, 8 * W});
+  TORCH_CHECK(N == 1 && flow8.size(1) == 2 && mask.size(1) == 576, "upsample: unexpected shapes");
+  const at::Tensor f = flow8.contiguous(), in = info8.contiguous(), m = mask.contiguous();
+  at::Tensor uf = at::empty({1, 2, 8 * H, 8 * W}, at::kFloat);
+  at::Tensor ui = at::empty({1, C, 8 * H, 8 * W}, at::kFloat);
+  const float* fp = f.data_ptr<float>();
+  const float* ip = in.data_ptr<float>();
+  const float* mp = m.data_ptr<float>();
+  float* ofp = uf.data_ptr<float>();
+  float* oip = ui.data_ptr<float>();
+  const int64_t HW = H * W, OW = 8 * W, OHW = 64 * HW;
+  at::parallel_for(0, H, 1, [&](int64_t y0, int64_t y1) {
+    std::vector<float> nb(static_cast<size_t>(9 * (2 + C)));
+    for (int64_t y = y0; y < y1; ++y)
+      for (int64_t x = 0; x < W; ++x) {
+        for (int k = 0; k < 9; ++k) {
+          const int64_t yy = y + k / 3 - 1, xx = x + k % 3 - 1;
+          const bool in_map = yy >= 0 && yy < H && xx >= 0 && xx < W;
+          const int64_t q = yy * W + xx;
+          nb[k * (2 + C) + 0] = in_map ? 8.0f * fp[q] : 0.0f;
+          nb[k * (2 + C) + 1] = in_map ? 8.0f * fp[HW + q] : 0.0f;
+          for (int64_t c = 0; c < C; ++c) nb[k * (2 + C) + 2 + c] = in_map ? ip[c * HW + q] : 0.0f;
+        }
+        for (int i = 0; i < 8; ++i)
+          for (int j = 0; j < 8; ++j) {
+            float w[9], mx = -std::numeric_limits<float>::infinity();
+            for (int k = 0; k < 9; ++k) {
+              w[k] = mp[(k * 64 + i * 8 + j) * HW + y * W + x];
+              mx = std::max(mx, w[k]);
+            }
+            float sum = 0.0f;
+            for (int k = 0; k < 9; ++k) sum += (w[k] = std::exp(w[k] - mx));
+            for (int k = 0; k < 9; ++k) w[k] /= sum;
+            const int64_t o = (8 * y + i) * OW + 8 * x + j;
+            for (int64_t c = 0; c < 2 + C; ++c) {
+              float acc = 0.0f;
+              for (int k = 0; k < 9; ++k) acc += w[k] * nb[k * (2 + C) + c];
+              if (c < 2) ofp[c * OHW + o] = acc;
+              else oip[(c - 2) * OHW + o] = acc;
+            }
+          }
+      }
+  });
   return {uf, ui};
 }
 
@@ -395,13 +491,11 @@ at::Tensor Network::update(const at::Tensor& net, const at::Tensor& context,
   at::Tensor h = net;
   const int64_t cin = 3 * cfg_.dim;
   for (const ConvNext& r : refine_) {
-    const at::Tensor x = at::cat({h, inp}, 1);
-    at::Tensor y = r.dw(x).permute({0, 2, 3, 1});
-    y = at::layer_norm(y, {cin}, r.ln_w, r.ln_b, 1e-6);
-    y = at::gelu(at::linear(y, r.pw1_w, r.pw1_b));
-    y = at::linear(y, r.pw2_w, r.pw2_b) * r.gamma;
-    y = x + y.permute({0, 3, 1, 2});
-    h = r.final(y);
+    const at::Tensor x = at::cat({h, inp}, 1).contiguous(at::MemoryFormat::ChannelsLast);
+    // NHWC memory: the channel LayerNorm is a last-dim layer_norm on the permuted view.
+    const at::Tensor y = at::layer_norm(r.dw(x).permute({0, 2, 3, 1}), {cin}, r.ln_w, r.ln_b, 1e-6);
+    const at::Tensor z = r.pw2(at::gelu(r.pw1(y.permute({0, 3, 1, 2}))));
+    h = r.final(x + z * r.gamma4);
   }
   return h;
 }
@@ -418,20 +512,25 @@ NetOutput Network::forward(const at::Tensor& img1, const at::Tensor& img2, int i
   out.flow.resize(static_cast<size_t>(iters) + 1);
   out.info.resize(static_cast<size_t>(iters) + 1);
 
+  Timing& tm = out.timing;
+  Lap lap;
   const at::Tensor c = init_conv_(encode(cnet_, at::cat({img1, img2}, 1)));
   at::Tensor net = c.narrow(1, 0, dim).contiguous();
   const at::Tensor context = c.narrow(1, dim, dim).contiguous();
+  lap.to(&tm.context);
   auto head = [&](int step, at::Tensor* flow8, at::Tensor* info8) {
     const at::Tensor fh = fh2_(reluInPlace(fh0_(net)));
     if (trace) trace->flow_head.push_back(fh);
     *flow8 = step == 0 ? fh.narrow(1, 0, 2).contiguous() : *flow8 + fh.narrow(1, 0, 2);
     *info8 = fh.narrow(1, 2, 4).contiguous();
     if (trace) trace->flow8.push_back(*flow8);
+    lap.to(&tm.heads);
     if (want.count(step)) {
       const at::Tensor mask = up2_(reluInPlace(up0_(net))) * 0.25;
       auto [f, i] = upsample(*flow8, *info8, mask);
       out.flow[static_cast<size_t>(step)] = f;
       out.info[static_cast<size_t>(step)] = i;
+      lap.to(&tm.upsample);
     }
   };
   if (trace) trace->init_conv_out = c;
@@ -447,17 +546,21 @@ NetOutput Network::forward(const at::Tensor& img1, const at::Tensor& img2, int i
     if (!fmap1.defined()) fmap1 = features(img1);
     if (!fmap2.defined()) fmap2 = features(img2);
   }
+  lap.to(&tm.features);
   if (trace) trace->fmap1 = fmap1, trace->fmap2 = fmap2;
   const std::vector<at::Tensor> pyr = corrPyramid(fmap2);
   const int64_t h = flow8.size(2), w = flow8.size(3);
   const at::Tensor gx = at::arange(w, at::kFloat).view({1, 1, 1, w}).expand({1, 1, h, w});
   const at::Tensor gy = at::arange(h, at::kFloat).view({1, 1, h, 1}).expand({1, 1, h, w});
   const at::Tensor grid = at::cat({gx, gy}, 1);
+  lap.to(&tm.pyramid);
   for (int k = 1; k <= iters; ++k) {
     const at::Tensor corr = corrLookup(fmap1, pyr, grid + flow8);
     if (trace) trace->corr.push_back(corr);
+    lap.to(&tm.lookup);
     net = update(net, context, corr, flow8);
     if (trace) trace->net.push_back(net);
+    lap.to(&tm.update);
     head(k, &flow8, &info8);
   }
   return out;

@@ -46,11 +46,18 @@ struct Trace {
   std::vector<at::Tensor> net;        // hidden state after iteration k (k = 1..iters)
 };
 
+// Wall time of each part of one forward pass (ms).
+struct Timing {
+  double context = 0, features = 0, pyramid = 0, lookup = 0, update = 0, heads = 0, upsample = 0;
+  double total() const { return context + features + pyramid + lookup + update + heads + upsample; }
+};
+
 struct NetOutput {
   // Upsampled predictions (padded size) of the requested steps; index = step (0 = the
   // direct-regression init); undefined tensors for steps not requested.
   std::vector<at::Tensor> flow;  // [N,2,H,W]
   std::vector<at::Tensor> info;  // [N,4,H,W]
+  Timing timing;
 };
 
 class Network {
@@ -88,10 +95,13 @@ class Network {
                                                     const at::Tensor& mask);
 
  private:
+  struct BN;
   struct Conv {
     at::Tensor w, b;  // raw (as loaded)
     at::Tensor fw, fb;  // inference weights (BN folded when followed by a BN)
     int stride = 1, pad = 0, groups = 1;
+    bool channels_last = false;  // NHWC through oneDNN (else NCHW through at::conv2d)
+    const BN* bn = nullptr;     // BatchNorm applied after the convolution when not folded
     at::Tensor operator()(const at::Tensor& x) const;
   };
   struct BN {
@@ -111,6 +121,8 @@ class Network {
   struct ConvNext {
     at::Tensor gamma, ln_w, ln_b, pw1_w, pw1_b, pw2_w, pw2_b;
     Conv dw, final;
+    Conv pw1, pw2;     // the Linear layers as 1x1 convolutions (built at load time)
+    at::Tensor gamma4;  // gamma as [1,C,1,1]
   };
 
   void initShapes();

@@ -174,6 +174,23 @@ TEST(SearaftModel, OnDemandCorrelationEqualsAllPairsLookup) {
   EXPECT_GT(maxAbs(fast, transposed), 0.5);
 }
 
+// The one-pass convex upsampling equals the official unfold / softmax / sum / permute.
+TEST(SearaftModel, ConvexUpsamplingEqualsTheOfficialFormula) {
+  at::manual_seed(5);
+  const int64_t h = 5, w = 7;
+  const at::Tensor flow8 = at::randn({1, 2, h, w}), info8 = at::randn({1, 4, h, w});
+  const at::Tensor mask = at::randn({1, 576, h, w}) * 3.0;
+  const auto [uf, ui] = Network::upsample(flow8, info8, mask);
+  const at::Tensor m = at::softmax(mask.view({1, 1, 9, 8, 8, h, w}), 2);
+  auto ref = [&](const at::Tensor& x) {
+    const int64_t c = x.size(1);
+    const at::Tensor u = at::im2col(x, {3, 3}, {1, 1}, {1, 1}, {1, 1}).view({1, c, 9, 1, 1, h, w});
+    return at::sum(m * u, 2).permute({0, 1, 4, 2, 5, 3}).reshape({1, c, 8 * h, 8 * w});
+  };
+  EXPECT_LT(maxAbs(uf, ref(flow8 * 8)), 1e-5);
+  EXPECT_LT(maxAbs(ui, ref(info8)), 1e-6);
+}
+
 TEST(SearaftParity, MatchesTheOfficialImplementationOnCaseA) {
   const SafetensorsFile expected = SafetensorsFile::read(kDir + "case_a_128x160/expected.safetensors");
   const SafetensorsFile inter = SafetensorsFile::read(kDir + "case_a_128x160/intermediates.safetensors");
@@ -182,6 +199,10 @@ TEST(SearaftParity, MatchesTheOfficialImplementationOnCaseA) {
   const NetOutput o = engine.forwardTensors(fixtureImage("image1.npy"), fixtureImage("image2.npy"), 4, &tr);
   ASSERT_EQ(o.flow.size(), 5u);
   // Intermediates first (the debug order of the fixture README).
+  std::printf("init_conv_out %.2e fmap1 %.2e flow_head_0 %.2e\n",
+              maxAbs(tr.init_conv_out, tensorOf(inter, "init_conv_out")),
+              maxAbs(tr.fmap1, tensorOf(inter, "fmap1")),
+              maxAbs(tr.flow_head[0], tensorOf(inter, "flow_head_0")));
   EXPECT_LT(maxAbs(tr.init_conv_out, tensorOf(inter, "init_conv_out")), 5e-5);
   EXPECT_LT(maxAbs(tr.fmap1, tensorOf(inter, "fmap1")), 5e-5);
   EXPECT_LT(maxAbs(tr.fmap2, tensorOf(inter, "fmap2")), 5e-5);
