@@ -77,12 +77,16 @@ backend:
     max_depth: 40.0  # farthest triangulated depth accepted (m)
     max_stereo_error_px: 3.0  # largest right-image reprojection error of a new stereo triangulation (px)
     max_new_per_keyframe: 150  # most landmarks created in one keyframe
+    max_per_frame: 100  # a keyframe creates landmarks until it observes this many (0: no budget); cost per frame grows with it
+    grid_px: 64  # cell size (px) of the grid that spreads new landmarks (emptiest cell first)
   loss:
     cauchy_scale: 1.0  # Cauchy loss scale on the whitened reprojection residual (sigmas)
   outlier:
     chi2: 5.991  # chi-square threshold (2 dof) on the whitened residual; 5.991 = 95%
   solver:
     max_iterations: 8  # Levenberg-Marquardt iterations
+    function_tolerance: 0.0001  # stop when a step lowers the cost by less than this fraction of it (early stop)
+    initial_trust_region_radius: 100000000.0  # first Levenberg-Marquardt trust-region radius (large: near Gauss-Newton steps)
     max_time_s: 0.3  # wall-time safety limit of one solve (s); max_iterations is the normal bound
     linear_solver: "dense_schur"  # Schur-complement linear solver (landmarks eliminated first) (dense_schur|sparse_schur)
     num_threads: 1  # Ceres threads

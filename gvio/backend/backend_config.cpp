@@ -21,11 +21,20 @@ void bindBackendConfig(ConfigSchema& s, BackendConfig* c) {
         "largest right-image reprojection error of a new stereo triangulation (px)");
   s.add(p + "landmark.max_new_per_keyframe", &c->lm_max_new_per_keyframe,
         "most landmarks created in one keyframe");
+  s.add(p + "landmark.max_per_frame", &c->lm_max_per_frame,
+        "a keyframe creates landmarks until it observes this many (0: no budget); cost per "
+        "frame grows with it");
+  s.add(p + "landmark.grid_px", &c->lm_grid_px,
+        "cell size (px) of the grid that spreads new landmarks (emptiest cell first)");
   s.add(p + "loss.cauchy_scale", &c->cauchy_scale,
         "Cauchy loss scale on the whitened reprojection residual (sigmas)");
   s.add(p + "outlier.chi2", &c->outlier_chi2,
         "chi-square threshold (2 dof) on the whitened residual; 5.991 = 95%");
   s.add(p + "solver.max_iterations", &c->max_iterations, "Levenberg-Marquardt iterations");
+  s.add(p + "solver.function_tolerance", &c->function_tolerance,
+        "stop when a step lowers the cost by less than this fraction of it (early stop)");
+  s.add(p + "solver.initial_trust_region_radius", &c->initial_trust_region_radius,
+        "first Levenberg-Marquardt trust-region radius (large: near Gauss-Newton steps)");
   s.add(p + "solver.max_time_s", &c->max_solver_time_s, "wall-time safety limit of one solve (s); max_iterations is the normal bound");
   s.addChoice(p + "solver.linear_solver", &c->linear_solver, {"dense_schur", "sparse_schur"},
               "Schur-complement linear solver (landmarks eliminated first)");

@@ -20,11 +20,26 @@ struct BackendConfig {
   double lm_max_depth = 40.0;
   double lm_max_stereo_error_px = 3.0;
   int lm_max_new_per_keyframe = 150;
+  // Landmark budget: a keyframe creates landmarks only until this many landmarks are observed
+  // in it (0: no budget, every stereo feature up to max_new_per_keyframe). New ones are picked
+  // in a grid of lm_grid_px cells, emptiest cell first, so they stay spread over the image.
+  int lm_max_per_frame = 100;
+  int lm_grid_px = 64;
   // Robust loss and outliers.
   double cauchy_scale = 1.0;           // in whitened units (sigmas)
   double outlier_chi2 = 5.991;         // 2 dof, 95%
   // Solver.
   int max_iterations = 8;
+  // Early stop: a step that lowers the cost by less than this fraction ends the solve (Ceres'
+  // function_tolerance). The cost is ~half the number of residuals, so 1e-4 stops once a step
+  // gains less than ~0.05-0.1 (a fraction of a sigma along any direction).
+  double function_tolerance = 1e-4;
+  // Levenberg-Marquardt's first trust-region radius (Ceres' default 1e4). The window starts
+  // from a good guess (previous solution + IMU prediction), where near-Gauss-Newton steps
+  // converge in 1-2 iterations; with 1e4 the damping (diag(J^T J) / radius) slows the
+  // correlated velocity/bias directions and LM crawls to the iteration cap. A failed step
+  // still shrinks the radius.
+  double initial_trust_region_radius = 1e8;
   // A safety net only: the solve is normally bounded by max_iterations. A tight wall-clock
   // limit makes results depend on machine load (0.05 s cost 4x in ATE on a loaded machine).
   double max_solver_time_s = 0.3;

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <queue>
 
 #include "gvio/backend/estimator_internal.hpp"
 #include "gvio/backend/initializer.hpp"
@@ -340,20 +341,66 @@ bool Estimator::isKeyframe(const FrameState& f) const {
 }
 
 void Estimator::createLandmarks(FrameState* f) {
-  int created = 0;
+  // Landmark budget: count the live landmarks this keyframe observes per grid cell, then add
+  // new ones emptiest cell first (longest-tracked, then most certain stereo match first within
+  // a cell) until the frame observes lm_max_per_frame landmarks.
+  const CameraModel& cam = rig_.stereo.camera(0);
+  const int cell = std::max(8, cfg_.lm_grid_px);
+  const int cols = std::max(1, (cam.width() + cell - 1) / cell);
+  const int rows = std::max(1, (cam.height() + cell - 1) / cell);
+  auto cellOf = [&](const Vec2& uv) {
+    const int cx = std::clamp(static_cast<int>(uv.x() / cell), 0, cols - 1);
+    const int cy = std::clamp(static_cast<int>(uv.y() / cell), 0, rows - 1);
+    return cy * cols + cx;
+  };
+  std::vector<int> occupancy(cols * rows, 0);
+  std::vector<std::vector<const FeatureObservation*>> cand(cols * rows);
+  int observed = 0;
   for (const auto& [id, o] : f->obs) {
-    if (created >= cfg_.lm_max_new_per_keyframe) break;
-    if (!o.has_right || landmarks_.count(id)) continue;
-    Landmark lm;
-    double depth = 0.0;
-    if (!triangulateStereo(rig_.stereo, o, &lm.bearing, &depth, cfg_.lm_max_stereo_error_px))
-      continue;
-    if (depth < cfg_.lm_min_depth || depth > cfg_.lm_max_depth) continue;
-    lm.id = id;
-    lm.host = f;
-    lm.inv_depth = 1.0 / depth;
-    landmarks_[id] = lm;
+    if (landmarks_.count(id)) {
+      ++occupancy[cellOf(o.uv_left)];
+      ++observed;
+    } else if (o.has_right) {
+      cand[cellOf(o.uv_left)].push_back(&o);
+    }
+  }
+  int budget = cfg_.lm_max_new_per_keyframe;
+  if (cfg_.lm_max_per_frame > 0) budget = std::min(budget, cfg_.lm_max_per_frame - observed);
+  if (budget <= 0) return;
+  for (auto& c : cand)
+    std::sort(c.begin(), c.end(), [](const FeatureObservation* a, const FeatureObservation* b) {
+      if (a->track_length != b->track_length) return a->track_length > b->track_length;
+      const double ta = a->cov_right.trace(), tb = b->cov_right.trace();
+      if (ta != tb) return ta < tb;
+      return a->id < b->id;  // deterministic
+    });
+  // Min-heap of (occupancy, cell) over cells that still have candidates.
+  using Entry = std::pair<int, int>;
+  std::priority_queue<Entry, std::vector<Entry>, std::greater<Entry>> heap;
+  std::vector<size_t> next(cand.size(), 0);
+  for (size_t c = 0; c < cand.size(); ++c)
+    if (!cand[c].empty()) heap.push({occupancy[c], static_cast<int>(c)});
+  int created = 0;
+  while (created < budget && !heap.empty()) {
+    const int c = heap.top().second;
+    heap.pop();
+    bool made = false;
+    while (!made && next[c] < cand[c].size()) {
+      const FeatureObservation& o = *cand[c][next[c]++];
+      Landmark lm;
+      double depth = 0.0;
+      if (!triangulateStereo(rig_.stereo, o, &lm.bearing, &depth, cfg_.lm_max_stereo_error_px))
+        continue;
+      if (depth < cfg_.lm_min_depth || depth > cfg_.lm_max_depth) continue;
+      lm.id = o.id;
+      lm.host = f;
+      lm.inv_depth = 1.0 / depth;
+      landmarks_[o.id] = lm;
+      made = true;
+    }
+    if (!made) continue;  // cell exhausted
     ++created;
+    if (next[c] < cand[c].size()) heap.push({++occupancy[c], c});
   }
 }
 
@@ -431,6 +478,8 @@ void Estimator::solve() {
       cfg_.linear_solver == "sparse_schur" ? ceres::SPARSE_SCHUR : ceres::DENSE_SCHUR;
   opts.linear_solver_ordering = ordering;
   opts.max_num_iterations = cfg_.max_iterations;
+  opts.function_tolerance = cfg_.function_tolerance;
+  opts.initial_trust_region_radius = cfg_.initial_trust_region_radius;
   opts.max_solver_time_in_seconds = cfg_.max_solver_time_s;
   opts.num_threads = cfg_.num_threads;
   opts.logging_type = ceres::SILENT;

@@ -123,6 +123,8 @@ TEST(Estimator, WindowWithMarginalizationAgreesWithBatch) {
   win_cfg.num_recent = 4;
   win_cfg.max_keyframes = 8;
   win_cfg.max_iterations = 20;
+  win_cfg.function_tolerance = 1e-8;  // compare converged solutions, not early stops
+  win_cfg.lm_max_per_frame = 0;       // every stereo feature (as before the landmark budget)
   win_cfg.kf_max_interval_s = 0.0;
   BackendConfig batch_cfg = win_cfg;
   batch_cfg.num_recent = 1000;
