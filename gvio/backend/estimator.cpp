@@ -409,8 +409,12 @@ std::vector<VisualTerm> Estimator::visualTerms(const Landmark& lm) const {
   auto h = lm.host->obs.find(lm.id);
   if (h != lm.host->obs.end() && h->second.has_right)
     out.push_back({lm.host, 1, true, &h->second});
-  for (const auto& f : window_) {
-    if (f->t <= lm.host->t) continue;
+  // The window is in time order: start after the host.
+  auto first = std::upper_bound(
+      window_.begin(), window_.end(), lm.host->t,
+      [](TimeNs t, const std::unique_ptr<FrameState>& f) { return t < f->t; });
+  for (auto fi = first; fi != window_.end(); ++fi) {
+    const auto& f = *fi;
     auto it = f->obs.find(lm.id);
     if (it == f->obs.end()) continue;
     out.push_back({f.get(), 0, false, &it->second});

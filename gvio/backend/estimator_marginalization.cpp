@@ -45,7 +45,8 @@ void Estimator::rejectOutliers() {
     const Vec3 p_w =
         poseFromParams(lm.host->pose.data()) * (T_b_c0 * Vec3(lm.bearing / lm.inv_depth));
     bool behind = false;
-    for (const auto& v : visualTerms(lm)) {
+    const std::vector<VisualTerm> terms = visualTerms(lm);
+    for (const auto& v : terms) {
       const SE3 T_w_c = poseFromParams(v.target->pose.data()) * rig_.stereo.T_b_c(v.cam);
       if ((T_w_c.inverse() * p_w).z() < 0.05) behind = true;
     }
@@ -55,7 +56,7 @@ void Estimator::rejectOutliers() {
     }
     // Each observation is tested once, after the first solve that includes it (when its frame
     // is the newest): repeating a 95% test every frame would discard good data at 5% a frame.
-    for (const auto& v : visualTerms(lm)) {
+    for (const auto& v : terms) {
       if (v.target != window_.back().get()) continue;
       std::unique_ptr<ceres::CostFunction> c(makeVisualCost(lm, v));
       const std::vector<double*> p = visualParams(lm, v);
@@ -216,7 +217,31 @@ void Estimator::marginalizeOldest() {
       }
     }
   }
-  const DensePrior dp = marginalizeDense(H, b, marg_dim, cfg_.marg_eigen_threshold);
+  // The hosted landmarks first, exactly: each visual factor has one landmark, so their block
+  // of H is diagonal and their Schur complement costs one outer product per landmark. Then the
+  // 15-dim state by marginalizeDense (eigen decompositions of 15 and blanket dims only).
+  const int ns = kPoseDof + kSpeedBiasSize;  // vars 0, 1: the state; then the landmarks
+  const int nl = marg_dim - ns;
+  const int nk = dim - nl;
+  auto keep = [&](int i) { return i < ns ? i : i + nl; };  // index in H of kept row i
+  Eigen::VectorXd dinv(nl);
+  const double dmax = nl > 0 ? H.diagonal().segment(ns, nl).maxCoeff() : 0.0;
+  for (int j = 0; j < nl; ++j) {
+    const double d = H(ns + j, ns + j);
+    dinv[j] = d > 1e-12 * dmax && d > 0.0 ? 1.0 / d : 0.0;  // no information: nothing to move
+  }
+  Eigen::MatrixXd Hkl(nk, nl);
+  Eigen::MatrixXd Hk(nk, nk);
+  Eigen::VectorXd bk(nk);
+  for (int i = 0; i < nk; ++i) {
+    Hkl.row(i) = H.row(keep(i)).segment(ns, nl);
+    bk[i] = b[keep(i)];
+    for (int j = 0; j < nk; ++j) Hk(i, j) = H(keep(i), keep(j));
+  }
+  const Eigen::MatrixXd HklD = Hkl * dinv.asDiagonal();
+  Hk.noalias() -= HklD * Hkl.transpose();
+  bk.noalias() -= HklD * b.segment(ns, nl);
+  const DensePrior dp = marginalizeDense(Hk, bk, ns, cfg_.marg_eigen_threshold);
 
   auto prior = std::make_unique<Prior>();
   for (size_t i = num_marg_vars; i < vars.size(); ++i) {
