@@ -48,7 +48,7 @@ frontend:
     klt_pyr_levels: 3  # pyramid levels of the KLT stereo matcher (large disparities need more)
     klt_init_depth_m: 4.0  # KLT stereo initial guess: left ray at this depth projected right (0 = same pixel)
   temporal:
-    tracker: "klt"  # temporal tracker on both streams: klt or dense (DIS flow) (klt|dense)
+    tracker: "klt"  # temporal tracker on both streams: klt, dense (DIS flow) or searaft (T-RAFT) (klt|dense|searaft)
     use_rotation_prior: true  # predict tracked positions from the gyro rotation prior when one is given
   verifier:
     mode: "uncertainty+epipolar"  # stereo verification stages (paper eq. 7) (none|uncertainty|uncertainty+epipolar)
@@ -63,6 +63,14 @@ frontend:
     sigma_obs_px2: 1.0  # Sigma_obs: isotropic variance of KLT/detected observations (px^2)
     lambda_px2: 16.0  # lambda of Sigma_pro = Sigma_obs + lambda sigma_hat^2 I (px^2, paper eq. 8)
     weighting: true  # uncertainty-informed covariance for dense/learned matches (off: Sigma_obs)
+searaft:
+  weights: "models/Tartan480x640-S.safetensors"  # SEA-RAFT checkpoint (.safetensors, official names; see docs/learned.md)
+  model: "S"  # SEA-RAFT architecture: S (resnet18 depth), M (resnet34), L (M with 12 iterations) (S|M|L)
+  iters: 1  # SEA-RAFT refinement iterations (1, 2, 4, 12)
+  scale: 0  # SEA-RAFT input resized by 2^scale (0 full, -1 half resolution)
+  device: "cpu"  # where SEA-RAFT runs (cpu|cuda)
+  threads: 0  # LibTorch intra-op threads for SEA-RAFT (0 = all cores)
+  feature_cache: 4  # images whose SEA-RAFT features are kept for reuse across pairs (0 = off)
 backend:
   window:
     num_recent: 6  # most recent frames kept in the window

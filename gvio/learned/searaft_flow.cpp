@@ -174,12 +174,14 @@ at::Tensor FlowEngine::cachedFeatures(const cv::Mat& img, const Prepared& p) {
 }
 
 void FlowEngine::prime(const cv::Mat& img) {
+  std::lock_guard<std::mutex> lock(mutex_);
   at::NoGradGuard no_grad;
   cachedFeatures(img, prepare(imageToTensor(img)));
 }
 
 FlowResult FlowEngine::compute(const cv::Mat& a, const cv::Mat& b, double norm_eps) {
   if (a.size() != b.size()) throw std::invalid_argument("SEA-RAFT: images differ in size");
+  std::lock_guard<std::mutex> lock(mutex_);
   at::NoGradGuard no_grad;
   const auto t0 = std::chrono::steady_clock::now();
   Timing feat;

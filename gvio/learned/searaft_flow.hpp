@@ -13,6 +13,7 @@
 #include <opencv2/core.hpp>
 
 #include <list>
+#include <mutex>
 #include <memory>
 #include <string>
 #include <utility>
@@ -62,7 +63,10 @@ class FlowEngine {
 
   // Computes and caches an image's features (e.g. frame k before the pair (k, k+1)).
   void prime(const cv::Mat& img);
-  void clearCache() { cache_.clear(); }
+  void clearCache() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    cache_.clear();
+  }
   // Timing of the last compute() (network parts, ms) and its pre/post-processing (ms).
   const Timing& lastTiming() const { return last_timing_; }
   double lastPrePostMs() const { return last_prepost_ms_; }
@@ -82,6 +86,7 @@ class FlowEngine {
 
   std::shared_ptr<const Network> net_;
   FlowOptions opt_;
+  std::mutex mutex_;  // compute()/prime() may come from the front-end and the mapper threads
   std::list<std::pair<uint64_t, at::Tensor>> cache_;
   int cache_hits_ = 0;
   Timing last_timing_;

@@ -331,8 +331,10 @@ at::Tensor Network::encode(const Encoder& e, const at::Tensor& x) const {
     for (const Block& b : layer) {
       at::Tensor r = reluInPlace(b.conv1(y));
       r = reluInPlace(b.conv2(r));  // the official block applies ReLU before the addition
-      const at::Tensor sc = b.has_down ? b.down(y) : y;
-      y = reluInPlace(sc + r);
+      // In place: LibTorch 1.13's out-of-place add of two channels-last tensors is ~70x
+      // slower than add_ (110 ms vs 1.5 ms at 64x240x376).
+      r.add_(b.has_down ? b.down(y) : y);
+      y = r.relu_();
     }
   return e.final_conv(y);
 }
@@ -494,8 +496,8 @@ at::Tensor Network::update(const at::Tensor& net, const at::Tensor& context,
     const at::Tensor x = at::cat({h, inp}, 1).contiguous(at::MemoryFormat::ChannelsLast);
     // NHWC memory: the channel LayerNorm is a last-dim layer_norm on the permuted view.
     const at::Tensor y = at::layer_norm(r.dw(x).permute({0, 2, 3, 1}), {cin}, r.ln_w, r.ln_b, 1e-6);
-    const at::Tensor z = r.pw2(at::gelu(r.pw1(y.permute({0, 3, 1, 2}))));
-    h = r.final(x + z * r.gamma4);
+    at::Tensor z = r.pw2(at::gelu(r.pw1(y.permute({0, 3, 1, 2}))));
+    h = r.final(z.mul_(r.gamma4).add_(x));
   }
   return h;
 }

@@ -185,7 +185,8 @@ RunResult Runner::run(DatasetReader& reader, const std::atomic<bool>* stop) {
     temporal_flow = learned_temporal_(cfg_.frontend);
   Frontend frontend(cfg_.frontend, rig_.stereo, std::move(matcher), std::move(temporal_flow));
   if (cfg_.mapping.enabled)
-    result.mapper = std::make_shared<GaussianMapper>(cfg_.mapping, cfg_.frontend, rig_.stereo);
+    result.mapper = std::make_shared<GaussianMapper>(cfg_.mapping, cfg_.frontend, rig_.stereo,
+                                                     learned_stereo_);
   BackendWorker backend(cfg_, rig_, &result);
   BoundedQueue<BackendItem> queue(pc.queue_capacity);
   std::thread backend_thread;
