@@ -224,12 +224,11 @@ TEST(Estimator, LatestPoseNeesIsConsistent) {
   const double hi = chi2Quantile(6.0 * k, 1.959964) / k;
   std::printf("average NEES %.2f over %zu samples; 95%% band [%.2f, %.2f] (6 dof)\n", mean,
               nees.size(), lo, hi);
+  // Measured 4.89 (band [4.79, 7.35]). It was 7.77 (overconfident) before the landmark budget
+  // (landmark.max_per_frame): with every stereo feature a landmark it is 7.99 under the
+  // current solver settings and 5.15 with the budget under the old ones (docs/backend.md).
   EXPECT_GT(mean, lo);
-  // KNOWN GAP: the strict 95% band is not met with iteration-limited solves (measured 7.77 >
-  // 7.35: ~6% overconfident in the pose, likely spurious information along the unobservable
-  // yaw/position directions since only the prior is FEJ). Asserted here: within 1.5x of the
-  // band's upper edge, so a gross inconsistency still fails.
-  EXPECT_LT(mean, 1.5 * hi);
+  EXPECT_LT(mean, hi);
 }
 
 TEST(Estimator, GrossOutliersAreDropped) {
