@@ -86,6 +86,8 @@ Network::Network(const ModelConfig& cfg) : cfg_(cfg) {
         // Elsewhere NCHW is as fast and its rounding is closer to the official model's
         // (NHWC 3x3 kernels err ~3x more against float64).
         bl.conv1.channels_last = bl.conv2.channels_last = s == 0;
+        // The convolutions reading the 64-channel half-resolution map, too.
+        if (s == 1 && b == 0) bl.conv1.channels_last = bl.down.channels_last = true;
         in = cfg_.block_dims[s];
       }
     }
@@ -309,6 +311,42 @@ void Network::fold() {
   }
 }
 
+namespace {
+
+// NCHW <-> NHWC for float tensors by a tiled transpose of each image's (C x HW) matrix.
+// LibTorch 1.13's own conversion (contiguous()/copy_) is 10-30x slower on these shapes
+// (e.g. 314 ms for 2x64x240x376), which would cost more than the NHWC kernels save.
+at::Tensor toLayout(const at::Tensor& x, bool channels_last) {
+  const at::MemoryFormat f =
+      channels_last ? at::MemoryFormat::ChannelsLast : at::MemoryFormat::Contiguous;
+  if (x.is_contiguous(f)) return x;
+  const at::MemoryFormat other =
+      channels_last ? at::MemoryFormat::Contiguous : at::MemoryFormat::ChannelsLast;
+  if (x.dim() != 4 || x.scalar_type() != at::kFloat || !x.is_contiguous(other))
+    return x.contiguous(f);
+  const int64_t N = x.size(0), C = x.size(1), HW = x.size(2) * x.size(3);
+  at::Tensor out = at::empty(x.sizes(), x.options().memory_format(f));
+  const float* src = x.data_ptr<float>();
+  float* dst = out.data_ptr<float>();
+  // Source as rows x cols per image: NCHW = C x HW, NHWC = HW x C.
+  const int64_t rows = channels_last ? C : HW, cols = channels_last ? HW : C;
+  constexpr int64_t T = 32;
+  const int64_t tiles_r = (rows + T - 1) / T, tiles_c = (cols + T - 1) / T;
+  at::parallel_for(0, N * tiles_r * tiles_c, 16, [&](int64_t b, int64_t e) {
+    for (int64_t t = b; t < e; ++t) {
+      const int64_t n = t / (tiles_r * tiles_c), rt = (t / tiles_c) % tiles_r, ct = t % tiles_c;
+      const float* s = src + n * rows * cols;
+      float* d = dst + n * rows * cols;
+      const int64_t r1 = std::min(rows, (rt + 1) * T), c1 = std::min(cols, (ct + 1) * T);
+      for (int64_t r = rt * T; r < r1; ++r)
+        for (int64_t c = ct * T; c < c1; ++c) d[c * rows + r] = s[r * cols + c];
+    }
+  });
+  return out;
+}
+
+}  // namespace
+
 at::Tensor Network::Conv::operator()(const at::Tensor& x) const {
   // oneDNN directly: at::conv2d sends 1x1 convolutions of a single image on one thread to a
   // plain GEMM at a fifth of the speed. NHWC where it is much faster (see the constructor).
@@ -320,8 +358,8 @@ at::Tensor Network::Conv::operator()(const at::Tensor& x) const {
   const at::MemoryFormat f =
       channels_last ? at::MemoryFormat::ChannelsLast : at::MemoryFormat::Contiguous;
   if (kOneDnn)
-    return at::mkldnn_convolution(x.contiguous(f), fw, fb, {pad, pad}, {stride, stride}, {1, 1},
-                                  groups);
+    return at::mkldnn_convolution(toLayout(x, channels_last), fw, fb, {pad, pad},
+                                  {stride, stride}, {1, 1}, groups);
   return at::conv2d(x.contiguous(f), fw, fb, {stride, stride}, {pad, pad}, {1, 1}, groups);
 }
 
@@ -333,7 +371,7 @@ at::Tensor Network::encode(const Encoder& e, const at::Tensor& x) const {
       r = reluInPlace(b.conv2(r));  // the official block applies ReLU before the addition
       // In place: LibTorch 1.13's out-of-place add of two channels-last tensors is ~70x
       // slower than add_ (110 ms vs 1.5 ms at 64x240x376).
-      r.add_(b.has_down ? b.down(y) : y);
+      r.add_(toLayout(b.has_down ? b.down(y) : y, r.is_contiguous(at::MemoryFormat::ChannelsLast)));
       y = r.relu_();
     }
   return e.final_conv(y);
@@ -540,14 +578,10 @@ NetOutput Network::forward(const at::Tensor& img1, const at::Tensor& img2, int i
   head(0, &flow8, &info8);
   if (iters == 0) return out;
 
-  if (!fmap1.defined() && !fmap2.defined()) {
-    const at::Tensor f = features(at::cat({img1, img2}, 0));  // one batched pass
-    fmap1 = f.narrow(0, 0, 1).contiguous();
-    fmap2 = f.narrow(0, 1, 1).contiguous();
-  } else {
-    if (!fmap1.defined()) fmap1 = features(img1);
-    if (!fmap2.defined()) fmap2 = features(img2);
-  }
+  // One image at a time: batch 2 runs slower per image in this LibTorch (oneDNN NCHW
+  // kernels and layout copies), and the cache wants per-image features anyway.
+  if (!fmap1.defined()) fmap1 = features(img1);
+  if (!fmap2.defined()) fmap2 = features(img2);
   lap.to(&tm.features);
   if (trace) trace->fmap1 = fmap1, trace->fmap2 = fmap2;
   const std::vector<at::Tensor> pyr = corrPyramid(fmap2);
