@@ -85,7 +85,7 @@ backend:
     max_depth: 40.0  # farthest triangulated depth accepted (m)
     max_stereo_error_px: 3.0  # largest right-image reprojection error of a new stereo triangulation (px)
     max_new_per_keyframe: 150  # most landmarks created in one keyframe
-    max_per_frame: 100  # a keyframe creates landmarks until it observes this many (0: no budget); cost per frame grows with it
+    max_per_frame: 120  # a keyframe creates landmarks until it observes this many (0: no budget); cost per frame grows with it
     grid_px: 64  # cell size (px) of the grid that spreads new landmarks (emptiest cell first)
   loss:
     cauchy_scale: 1.0  # Cauchy loss scale on the whitened reprojection residual (sigmas)

@@ -23,7 +23,7 @@ struct BackendConfig {
   // Landmark budget: a keyframe creates landmarks only until this many landmarks are observed
   // in it (0: no budget, every stereo feature up to max_new_per_keyframe). New ones are picked
   // in a grid of lm_grid_px cells, emptiest cell first, so they stay spread over the image.
-  int lm_max_per_frame = 100;
+  int lm_max_per_frame = 120;
   int lm_grid_px = 64;
   // Robust loss and outliers.
   double cauchy_scale = 1.0;           // in whitened units (sigmas)

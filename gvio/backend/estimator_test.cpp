@@ -224,9 +224,9 @@ TEST(Estimator, LatestPoseNeesIsConsistent) {
   const double hi = chi2Quantile(6.0 * k, 1.959964) / k;
   std::printf("average NEES %.2f over %zu samples; 95%% band [%.2f, %.2f] (6 dof)\n", mean,
               nees.size(), lo, hi);
-  // Measured 4.89 (band [4.79, 7.35]). It was 7.77 (overconfident) before the landmark budget
+  // Measured 5.37 (band [4.79, 7.35]). It was 7.77 (overconfident) before the landmark budget
   // (landmark.max_per_frame): with every stereo feature a landmark it is 7.99 under the
-  // current solver settings and 5.15 with the budget under the old ones (docs/backend.md).
+  // current solver settings; 4.89 / 5.15 with a budget of 100 under the new / old solver.
   EXPECT_GT(mean, lo);
   EXPECT_LT(mean, hi);
 }
