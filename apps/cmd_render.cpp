@@ -9,6 +9,8 @@
 //   uncertainty-aware vs isotropic fixed-size vs footprint-sized Gaussians from the same
 //   points, scored at held-out frames; with the simulator's truth (gvio sim --truth) also the
 //   surface error and the 95%-ellipsoid coverage. Writes comparison.json and <mode>/map.ply.
+//   --refine N (mapping.photometric_iters): each map is also refined photometrically against
+//   the keyframe images and scored again (<mode>/refined/). --modes picks the modes.
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -34,7 +36,8 @@ struct RenderRequest {
   std::string map, dataset, trajectory, frames, out;
   std::vector<std::string> sets;
   bool compare = false;
-  int keyframe_every = 5, eval_frames = 8, max_frames = 0;
+  int keyframe_every = 5, eval_frames = 8, max_frames = 0, refine = -1;
+  std::string modes;
   double isotropic_scale = 0.0;
 };
 
@@ -137,6 +140,16 @@ int runCompare(const RenderRequest& q) {
   o.max_frames = q.max_frames;
   o.isotropic_scale_m = q.isotropic_scale;
   o.out_dir = q.out;
+  if (q.refine >= 0) o.mapping.photometric_iters = q.refine;
+  if (!text::trim(q.modes).empty()) {
+    o.modes.clear();
+    for (const std::string& m : text::split(q.modes, ',')) {
+      const std::string t = text::trim(m);
+      if (t != "uncertainty" && t != "isotropic" && t != "footprint")
+        throw std::runtime_error("--modes: '" + t + "' is not uncertainty|isotropic|footprint");
+      o.modes.push_back(t);
+    }
+  }
   const EurocReader probe(q.dataset);
   const std::string mav0 = probe.mav0Dir();
   o.truth_depth = [mav0](TimeNs t) {
@@ -185,11 +198,26 @@ int runCompare(const RenderRequest& q) {
                              {"scale_for_95", m.coverage.scale_for_95},
                              {"evaluated", m.coverage.evaluated}};
     }
+    if (m.refined) {
+      nlohmann::json rj = scoresJson(m.render_refined);
+      rj["iterations"] = m.refine.iterations;
+      rj["mean_iter_ms"] = m.refine.mean_iter_ms;
+      rj["loss"] = m.refine.loss;
+      mj["refined"] = rj;
+    }
     j["modes"][m.mode] = mj;
     std::printf("%-12s %9zu %8.2f %8.2f %7.4f %8.3f %11.4f %11.4f %9.3f %9.2f\n", m.mode.c_str(),
                 m.gaussians, m.render.mean_psnr, m.render.mean_psnr_covered, m.render.mean_ssim,
                 m.render.mean_covered, m.surface.mean_m, m.surface.median_m, m.coverage.inside_95,
                 m.coverage.scale_for_95);
+    if (m.refined)
+      std::printf(
+          "%-12s refined (%d steps, %.0f ms/step, loss %.5f -> %.5f): PSNR %.2f dB, PSNRcov "
+          "%.2f, SSIM %.4f\n",
+          "", m.refine.iterations, m.refine.mean_iter_ms,
+          m.refine.loss.empty() ? 0.0 : m.refine.loss.front(),
+          m.refine.loss.empty() ? 0.0 : m.refine.loss.back(), m.render_refined.mean_psnr,
+          m.render_refined.mean_psnr_covered, m.render_refined.mean_ssim);
     if (m.surface.mean_certain_half_m > 0.0)
       std::printf("%-12s surface error of the more certain half: mean %.4f m, median %.4f m\n", "",
                   m.surface.mean_certain_half_m, m.surface.median_certain_half_m);
@@ -220,6 +248,11 @@ void addRender(CLI::App& app, ExitCode* rc) {
   cmd->add_option("--max-frames", q->max_frames, "--compare: use the first N frames (0 = all)");
   cmd->add_option("--isotropic-scale", q->isotropic_scale,
                   "--compare: isotropic Gaussian size (m; default: the median footprint)");
+  cmd->add_option("--refine", q->refine,
+                  "--compare: photometric refinement steps per map (= mapping.photometric_iters; "
+                  "each mode is scored before and after)");
+  cmd->add_option("--modes", q->modes,
+                  "--compare: modes to build, e.g. 'uncertainty,isotropic' (default all three)");
   cmd->add_option("--set", q->sets, "override a mapping.* or frontend.* key: key=value");
   cmd->callback([q, rc] { rc->value = q->compare ? runCompare(*q) : runRender(*q); });
 }

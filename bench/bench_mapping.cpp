@@ -1,9 +1,12 @@
 // Mapping speed on this CPU (issue 8 bars): building the map per keyframe (dense stereo at the
 // default stride 4 + DLT/Gauss-Newton triangulation with eq. 12-13 covariance + voxel fusion)
-// and rendering one 752x480 frame of the resulting map by EWA splatting, 1 and 2 threads.
+// and rendering one 752x480 frame of the resulting map by EWA splatting, 1 and 2 threads;
+// one step of the photometric refinement (loss + exact colour/opacity gradients of one 752x480
+// keyframe + Adam update).
 // The data: a short simulated room sequence (written once to the temp folder).
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <vector>
 
@@ -11,6 +14,7 @@
 #include "gvio/io/trajectory_io.hpp"
 #include "gvio/mapping/gaussian_mapper.hpp"
 #include "gvio/mapping/map_evaluation.hpp"
+#include "gvio/mapping/photometric_refine.hpp"
 #include "gvio/mapping/splat_renderer.hpp"
 #include "gvio/mapping/triangulation.hpp"
 #include "gvio/sim/simulator.hpp"
@@ -97,6 +101,26 @@ void BM_RenderFrame(benchmark::State& state) {
   state.counters["gaussians"] = static_cast<double>(gs.size());
 }
 BENCHMARK(BM_RenderFrame)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
+
+void BM_RefineStep(benchmark::State& state) {
+  Data& d = data();
+  MappingConfig cfg;
+  cfg.render_threads = static_cast<int>(state.range(0));
+  GaussianMapper mapper(cfg, FrontendConfig(), d.rig.stereo);
+  for (size_t i = 0; i < d.frames.size(); ++i) mapper.addKeyframe(d.frames[i], d.poses[i]);
+  std::vector<Gaussian> gs = mapper.map().gaussians();
+  std::vector<RefineView> views;
+  for (size_t i = 0; i < d.frames.size(); ++i)
+    views.push_back(
+        RefineView{d.frames[i].left, &d.rig.stereo.camera(0), d.poses[i] * d.rig.stereo.T_b_c(0)});
+  cfg.photometric_iters = 1;
+  for (auto _ : state) {
+    std::rotate(views.begin(), views.begin() + 1, views.end());  // the next keyframe each step
+    benchmark::DoNotOptimize(refinePhotometric(&gs, views, cfg));
+  }
+  state.counters["gaussians"] = static_cast<double>(gs.size());
+}
+BENCHMARK(BM_RefineStep)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

@@ -159,6 +159,9 @@ mapping:
   render_near_m: 0.2  # renderer near plane (camera z, m)
   render_frustum_margin: 0.15  # Gaussians whose centre projects beyond the image enlarged by this fraction are culled
   render_threads: 1  # renderer threads (tiles are independent)
+  photometric_iters: 0  # photometric refinement of colours/opacities: Adam steps, one keyframe each (0 = off)
+  photometric_lr_colour: 0.02  # photometric refinement: Adam step size of the intensities
+  photometric_lr_opacity: 0.05  # photometric refinement: Adam step size of the opacity logits
 dataset:
   format: "auto"  # dataset layout (auto: detected from the path) (auto|euroc|tumvi|4seasons|rosbag)
   calibration: ""  # Kalibr camchain for datasets without their own ("": the dataset's; relative to the config folder)

@@ -134,6 +134,7 @@ MapExperimentResult runMapExperiment(const MapExperimentOptions& o) {
     c.covariance_mode = m;
     maps.emplace_back(c);
   }
+  std::vector<RefineView> views;  // the keyframes' left images, for the refinement
   std::map<int, FrameTruth> truth;
   std::vector<double> d2, e2, footprints;
   const CameraModel& cam0 = probe.calibration().stereo.camera(0);
@@ -151,6 +152,8 @@ MapExperimentResult runMapExperiment(const MapExperimentOptions& o) {
               res.triangulation += kf.triangulation;
               for (GaussianMap& m : maps) GaussianMapper::fuseInto(kf, &m);
               for (const MapSample& s : kf.samples) footprints.push_back(s.footprint_m);
+              if (o.mapping.photometric_iters > 0)
+                views.push_back(RefineView{f.left.clone(), &cam0, kf.T_w_c0});
               if (!o.truth_depth) return;
               cv::Mat depth = o.truth_depth(f.t);
               if (depth.empty()) return;
@@ -182,6 +185,17 @@ MapExperimentResult runMapExperiment(const MapExperimentOptions& o) {
       writeGaussianPly((fs::path(dir) / "map.ply").string(), gs);
     }
     ms.render = renderAndScore(gs, o.dataset, traj, res.eval_frames, o.mapping, dir, &res.warnings);
+    if (o.mapping.photometric_iters > 0 && !views.empty()) {
+      ms.refine = refinePhotometric(&gs, views, o.mapping);
+      ms.refined = true;
+      const std::string rdir = dir.empty() ? "" : (fs::path(dir) / "refined").string();
+      if (!rdir.empty()) {
+        fs::create_directories(rdir);
+        writeGaussianPly((fs::path(rdir) / "map.ply").string(), gs);
+      }
+      ms.render_refined =
+          renderAndScore(gs, o.dataset, traj, res.eval_frames, o.mapping, rdir, &res.warnings);
+    }
     if (res.has_truth) {
       ms.surface = surfaceError(maps[i], truth, cam0);
       if (maps[i].mode() == CovarianceMode::kUncertainty) {

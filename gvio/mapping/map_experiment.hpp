@@ -13,6 +13,7 @@
 #include "gvio/frontend/frontend_config.hpp"
 #include "gvio/mapping/map_evaluation.hpp"
 #include "gvio/mapping/mapping_config.hpp"
+#include "gvio/mapping/photometric_refine.hpp"
 
 namespace gvio {
 
@@ -46,7 +47,9 @@ struct MapExperimentOptions {
   int keyframe_every = 5;
   int max_frames = 0;       // 0: all frames
   int max_eval_frames = 8;  // held-out frames: midpoints between keyframes, evenly subsampled
-  MappingConfig mapping;    // covariance_mode is overridden per mode
+  // covariance_mode is overridden per mode; photometric_iters > 0: each mode's map is also
+  // refined against the keyframe images (photometric_refine.hpp) and scored again.
+  MappingConfig mapping;
   FrontendConfig frontend;
   std::vector<std::string> modes = {"uncertainty", "isotropic", "footprint"};
   // Isotropic baseline size; <= 0: the median footprint_k * footprint of the samples.
@@ -60,7 +63,10 @@ struct MapExperimentOptions {
 struct ModeScore {
   std::string mode;
   size_t gaussians = 0;
-  RenderScores render;
+  RenderScores render;  // the map as built
+  bool refined = false;
+  RenderScores render_refined;  // after the photometric refinement (refined only)
+  RefineStats refine;
   SurfaceErrorStats surface;
   CoverageStats coverage;
 };

@@ -42,6 +42,12 @@ void bindMappingConfig(ConfigSchema& s, MappingConfig* c, const std::string& pre
   s.add(p + "render_frustum_margin", &c->render_frustum_margin,
         "Gaussians whose centre projects beyond the image enlarged by this fraction are culled");
   s.add(p + "render_threads", &c->render_threads, "renderer threads (tiles are independent)");
+  s.add(p + "photometric_iters", &c->photometric_iters,
+        "photometric refinement of colours/opacities: Adam steps, one keyframe each (0 = off)");
+  s.add(p + "photometric_lr_colour", &c->photometric_lr_colour,
+        "photometric refinement: Adam step size of the intensities");
+  s.add(p + "photometric_lr_opacity", &c->photometric_lr_opacity,
+        "photometric refinement: Adam step size of the opacity logits");
 }
 
 }  // namespace gvio

@@ -58,6 +58,12 @@ struct MappingConfig {
   int render_threads = 1;
   double render_near_m = 0.2;           // Gaussians nearer than this (camera z) are not drawn
   double render_frustum_margin = 0.15;  // ... nor those projecting beyond this image fraction
+
+  // Optional photometric refinement (photometric_refine.hpp) of the Gaussians' intensities and
+  // opacities against the keyframe images: Adam steps, one keyframe image per step in turn.
+  int photometric_iters = 0;             // 0: off
+  double photometric_lr_colour = 0.02;   // Adam step on the gray intensity in [0,1]
+  double photometric_lr_opacity = 0.05;  // Adam step on logit(opacity)
 };
 
 // Binds every field under `prefix` (default "mapping"). The pointers stay valid while *cfg lives.

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <stdexcept>
 #include <thread>
 
 namespace gvio {
@@ -15,6 +16,7 @@ struct Splat {
   float intensity;
   float depth;
   int x0, y0, x1, y1;  // tile range, inclusive
+  uint32_t index;      // into the input Gaussians
 };
 
 constexpr float kMinTransmittance = 1e-4f;
@@ -95,40 +97,47 @@ void compositeTile(const std::vector<Splat>& splats, const std::vector<uint32_t>
   }
 }
 
-}  // namespace
+struct Binned {
+  std::vector<Splat> splats;
+  std::vector<std::vector<uint32_t>> tiles;  // per tile, splat ids front to back
+  int tiles_x = 0, tiles_y = 0;
+};
 
-RenderResult SplatRenderer::render(const std::vector<Gaussian>& gaussians, const CameraModel& cam,
-                                   const SE3& T_w_c) const {
-  RenderResult out;
-  out.image = cv::Mat(cam.height(), cam.width(), CV_32FC1, cv::Scalar(cfg_.background));
-  out.alpha = cv::Mat::zeros(cam.height(), cam.width(), CV_32FC1);
-  const int t = std::max(cfg_.tile_px, 1);
-  const int tiles_x = (cam.width() + t - 1) / t, tiles_y = (cam.height() + t - 1) / t;
+Binned projectAndBin(const std::vector<Gaussian>& gaussians, const CameraModel& cam,
+                     const SE3& T_w_c, const MappingConfig& cfg) {
+  Binned b;
+  const int t = std::max(cfg.tile_px, 1);
+  b.tiles_x = (cam.width() + t - 1) / t;
+  b.tiles_y = (cam.height() + t - 1) / t;
   const SE3 T_c_w = T_w_c.inverse();
   const Mat3 R_c_w = T_c_w.rotation();
-  std::vector<Splat> splats;
-  splats.reserve(gaussians.size() / 2);
-  for (const Gaussian& g : gaussians) {
+  b.splats.reserve(gaussians.size() / 2);
+  for (size_t i = 0; i < gaussians.size(); ++i) {
     Splat s;
-    if (projectGaussian(g, cam, T_c_w, R_c_w, cfg_, tiles_x, tiles_y, &s)) splats.push_back(s);
+    if (projectGaussian(gaussians[i], cam, T_c_w, R_c_w, cfg, b.tiles_x, b.tiles_y, &s)) {
+      s.index = static_cast<uint32_t>(i);
+      b.splats.push_back(s);
+    }
   }
-  out.splats = static_cast<int>(splats.size());
   // Global depth order, then binning keeps each tile's list sorted front to back.
-  std::vector<uint32_t> order(splats.size());
+  std::vector<uint32_t> order(b.splats.size());
   std::iota(order.begin(), order.end(), 0u);
   std::stable_sort(order.begin(), order.end(),
-                   [&](uint32_t a, uint32_t b) { return splats[a].depth < splats[b].depth; });
-  std::vector<std::vector<uint32_t>> tiles(static_cast<size_t>(tiles_x) * tiles_y);
+                   [&](uint32_t x, uint32_t y) { return b.splats[x].depth < b.splats[y].depth; });
+  b.tiles.resize(static_cast<size_t>(b.tiles_x) * b.tiles_y);
   for (uint32_t id : order) {
-    const Splat& s = splats[id];
+    const Splat& s = b.splats[id];
     for (int ty = s.y0; ty <= s.y1; ++ty)
-      for (int tx = s.x0; tx <= s.x1; ++tx) tiles[ty * tiles_x + tx].push_back(id);
+      for (int tx = s.x0; tx <= s.x1; ++tx) b.tiles[ty * b.tiles_x + tx].push_back(id);
   }
-  for (const auto& l : tiles) out.tile_entries += static_cast<int64_t>(l.size());
-  const int threads = std::max(1, cfg_.render_threads);
+  return b;
+}
+
+template <class F>
+void forTiles(int n, int threads, F&& f) {
+  threads = std::max(1, threads);
   auto work = [&](int k) {
-    for (int i = k; i < tiles_x * tiles_y; i += threads)
-      compositeTile(splats, tiles[i], i % tiles_x, i / tiles_x, cfg_, &out);
+    for (int i = k; i < n; i += threads) f(k, i);
   };
   if (threads == 1) {
     work(0);
@@ -137,7 +146,119 @@ RenderResult SplatRenderer::render(const std::vector<Gaussian>& gaussians, const
     for (int k = 0; k < threads; ++k) pool.emplace_back(work, k);
     for (auto& th : pool) th.join();
   }
+}
+
+// One tile of lossAndGradients: per pixel the forward composite (recording each contributing
+// splat's alpha, Gaussian value and transmittance), the residual, then the backward pass.
+struct Contribution {
+  uint32_t id;
+  float alpha, gauss, T;
+  bool clamped;
+};
+
+double lossTile(const std::vector<Splat>& splats, const std::vector<uint32_t>& list, int tx, int ty,
+                const MappingConfig& cfg, const cv::Mat& target, double norm, RenderResult* out,
+                double* d_c, double* d_o) {
+  const int t = cfg.tile_px;
+  const int xe = std::min((tx + 1) * t, out->image.cols);
+  const int ye = std::min((ty + 1) * t, out->image.rows);
+  const float min_alpha = static_cast<float>(cfg.min_alpha);
+  const float bg = static_cast<float>(cfg.background);
+  const bool u8 = target.type() == CV_8UC1;
+  std::vector<Contribution> contrib;
+  contrib.reserve(64);
+  double loss = 0.0;
+  for (int y = ty * t; y < ye; ++y) {
+    float* img = out->image.ptr<float>(y);
+    float* alp = out->alpha.ptr<float>(y);
+    for (int x = tx * t; x < xe; ++x) {
+      contrib.clear();
+      float T = 1.f, C = 0.f;
+      for (uint32_t id : list) {
+        const Splat& s = splats[id];
+        const float dx = x - s.u, dy = y - s.v;
+        const float power = -0.5f * (s.a * dx * dx + 2.f * s.b * dx * dy + s.c * dy * dy);
+        if (power > 0.f) continue;
+        const float G = std::exp(power);
+        const float raw = s.opacity * G;
+        const float alpha = std::min(kMaxAlpha, raw);
+        if (alpha < min_alpha) continue;
+        contrib.push_back({id, alpha, G, T, raw >= kMaxAlpha});
+        C += T * alpha * s.intensity;
+        T *= 1.f - alpha;
+        if (T < kMinTransmittance) break;
+      }
+      const float value = C + T * bg;  // exactly as compositeTile
+      img[x] = value;
+      alp[x] = 1.f - T;
+      const double I = u8 ? target.ptr<uint8_t>(y)[x] / 255.0 : target.ptr<float>(y)[x];
+      const double r = value - I;
+      loss += r * r * norm;
+      const double dL_dC = 2.0 * r * norm;
+      double B = bg;
+      for (size_t k = contrib.size(); k-- > 0;) {
+        const Contribution& q = contrib[k];
+        const Splat& s = splats[q.id];
+        d_c[s.index] += dL_dC * q.alpha * q.T;
+        if (!q.clamped) d_o[s.index] += dL_dC * q.T * (s.intensity - B) * q.gauss;
+        B = s.intensity * q.alpha + (1.0 - q.alpha) * B;
+      }
+    }
+  }
+  return loss;
+}
+
+}  // namespace
+
+RenderResult SplatRenderer::render(const std::vector<Gaussian>& gaussians, const CameraModel& cam,
+                                   const SE3& T_w_c) const {
+  RenderResult out;
+  out.image = cv::Mat(cam.height(), cam.width(), CV_32FC1, cv::Scalar(cfg_.background));
+  out.alpha = cv::Mat::zeros(cam.height(), cam.width(), CV_32FC1);
+  const Binned b = projectAndBin(gaussians, cam, T_w_c, cfg_);
+  out.splats = static_cast<int>(b.splats.size());
+  for (const auto& l : b.tiles) out.tile_entries += static_cast<int64_t>(l.size());
+  forTiles(b.tiles_x * b.tiles_y, cfg_.render_threads, [&](int, int i) {
+    compositeTile(b.splats, b.tiles[i], i % b.tiles_x, i / b.tiles_x, cfg_, &out);
+  });
   return out;
+}
+
+double SplatRenderer::lossAndGradients(const std::vector<Gaussian>& gaussians,
+                                       const CameraModel& cam, const SE3& T_w_c,
+                                       const cv::Mat& target, SplatGradients* grads,
+                                       RenderResult* rendered) const {
+  if (target.rows != cam.height() || target.cols != cam.width() ||
+      (target.type() != CV_8UC1 && target.type() != CV_32FC1))
+    throw std::invalid_argument(
+        "lossAndGradients: target must be CV_8UC1/CV_32FC1 of the camera's size");
+  RenderResult out;
+  out.image = cv::Mat(cam.height(), cam.width(), CV_32FC1, cv::Scalar(cfg_.background));
+  out.alpha = cv::Mat::zeros(cam.height(), cam.width(), CV_32FC1);
+  const Binned b = projectAndBin(gaussians, cam, T_w_c, cfg_);
+  out.splats = static_cast<int>(b.splats.size());
+  for (const auto& l : b.tiles) out.tile_entries += static_cast<int64_t>(l.size());
+  const int threads = std::max(1, cfg_.render_threads);
+  const size_t n = gaussians.size();
+  std::vector<std::vector<double>> dc(threads, std::vector<double>(n, 0.0));
+  std::vector<std::vector<double>> dop(threads, std::vector<double>(n, 0.0));
+  std::vector<double> loss(threads, 0.0);
+  const double norm = 1.0 / (static_cast<double>(cam.width()) * cam.height());
+  forTiles(b.tiles_x * b.tiles_y, threads, [&](int k, int i) {
+    loss[k] += lossTile(b.splats, b.tiles[i], i % b.tiles_x, i / b.tiles_x, cfg_, target, norm,
+                        &out, dc[k].data(), dop[k].data());
+  });
+  for (int k = 1; k < threads; ++k)
+    for (size_t i = 0; i < n; ++i) {
+      dc[0][i] += dc[k][i];
+      dop[0][i] += dop[k][i];
+    }
+  grads->d_intensity = std::move(dc[0]);
+  grads->d_opacity = std::move(dop[0]);
+  if (rendered) *rendered = std::move(out);
+  double total = 0.0;
+  for (double l : loss) total += l;
+  return total;
 }
 
 }  // namespace gvio

@@ -20,12 +20,30 @@ struct RenderResult {
   int64_t tile_entries = 0;  // (Gaussian, tile) pairs composited
 };
 
+// Gradients of a photometric loss with respect to what the compositing sees of each input
+// Gaussian (same indexing as the input vector; zero for Gaussians that reach no pixel).
+struct SplatGradients {
+  std::vector<double> d_intensity;  // dL/dc_i, c_i the gray intensity composited (clamped)
+  std::vector<double> d_opacity;    // dL/do_i
+};
+
 class SplatRenderer {
  public:
   explicit SplatRenderer(const MappingConfig& cfg) : cfg_(cfg) {}
   // Renders the camera `cam` at pose T_w_c (camera in world).
   RenderResult render(const std::vector<Gaussian>& gaussians, const CameraModel& cam,
                       const SE3& T_w_c) const;
+
+  // The photometric loss L = mean over pixels of (C - I)^2 of the rendering C against `target`
+  // (CV_8UC1 in [0,255] or CV_32FC1 in [0,1], the camera's size) and its exact gradient with
+  // respect to each Gaussian's intensity and opacity, by differentiating the front-to-back
+  // compositing back to front: with T_i the transmittance before splat i and B_i the colour
+  // composited behind it (B = background after the last, B_{i-1} = c_i a_i + (1 - a_i) B_i),
+  //   dC/dc_i = a_i T_i,   dC/da_i = T_i (c_i - B_i),   da_i/do_i = G_i (0 where a_i = 0.99).
+  // Projection and culling are as in render(); the means and covariances are held fixed.
+  double lossAndGradients(const std::vector<Gaussian>& gaussians, const CameraModel& cam,
+                          const SE3& T_w_c, const cv::Mat& target, SplatGradients* grads,
+                          RenderResult* rendered = nullptr) const;
 
  private:
   MappingConfig cfg_;
