@@ -2,6 +2,8 @@
 // (times.txt/imu.txt/GNSSPoses.txt + calibration folder) and layout detection, on small
 // datasets written at test time in their published formats, plus bad input for each.
 #include <gtest/gtest.h>
+
+#include "gvio/io/io_test_util.hpp"
 #include <unistd.h>
 
 #include <filesystem>
@@ -25,15 +27,8 @@ const std::string kShared = GVIO_SHARED_DIR;
 const std::string kTumviChain = kShared + "/fixtures/calib/tum_vi/kalibr_imucam_chain.yaml";
 const std::string kTumviImu = kShared + "/fixtures/calib/tum_vi/kalibr_imu_chain.yaml";
 
-std::string errorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const std::runtime_error& e) {
-    return e.what();
-  }
-  return "";
-}
-bool has(const std::string& s, const std::string& n) { return s.find(n) != std::string::npos; }
+using test::errorOf;
+using test::has;
 bool anyHas(const std::vector<std::string>& v, const std::string& n) {
   for (const auto& s : v)
     if (has(s, n)) return true;

@@ -4,6 +4,8 @@
 #include "gvio/io/rosbag_io.hpp"
 
 #include <gtest/gtest.h>
+
+#include "gvio/io/io_test_util.hpp"
 #include <unistd.h>
 
 #include <filesystem>
@@ -24,16 +26,8 @@ const std::string kLz4 = kBags + "/rosbagjs-example-lz4/example-lz4.bag";
 #define REQUIRE_ROSBAG() \
   if (!rosbagSupported()) GTEST_SKIP() << "built without the ROS 1 bag libraries"
 
-std::string errorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const std::runtime_error& e) {
-    return e.what();
-  }
-  return "";
-}
-
-bool has(const std::string& s, const std::string& needle) { return s.find(needle) != std::string::npos; }
+using test::errorOf;
+using test::has;
 
 fs::path tempDir(const std::string& tag) {
   const fs::path d = fs::temp_directory_path() /
