@@ -10,7 +10,8 @@
 //   points, scored at held-out frames; with the simulator's truth (gvio sim --truth) also the
 //   surface error and the 95%-ellipsoid coverage. Writes comparison.json and <mode>/map.ply.
 //   --refine N (mapping.photometric_iters): each map is also refined photometrically against
-//   the keyframe images and scored again (<mode>/refined/). --modes picks the modes.
+//   the keyframe images and scored again (<mode>/refined/; with --refine-params a,b once per
+//   parameter set, <mode>/refined_<a>/). --modes picks the modes.
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -37,7 +38,7 @@ struct RenderRequest {
   std::vector<std::string> sets;
   bool compare = false;
   int keyframe_every = 5, eval_frames = 8, max_frames = 0, refine = -1;
-  std::string modes;
+  std::string modes, refine_params;
   double isotropic_scale = 0.0;
 };
 
@@ -141,6 +142,13 @@ int runCompare(const RenderRequest& q) {
   o.isotropic_scale_m = q.isotropic_scale;
   o.out_dir = q.out;
   if (q.refine >= 0) o.mapping.photometric_iters = q.refine;
+  for (const std::string& p : text::split(q.refine_params, ',')) {
+    const std::string t = text::trim(p);
+    if (t.empty()) continue;
+    if (t != "appearance" && t != "means" && t != "all")
+      throw std::runtime_error("--refine-params: '" + t + "' is not appearance|means|all");
+    o.refine_params.push_back(t);
+  }
   if (!text::trim(q.modes).empty()) {
     o.modes.clear();
     for (const std::string& m : text::split(q.modes, ',')) {
@@ -198,26 +206,29 @@ int runCompare(const RenderRequest& q) {
                              {"scale_for_95", m.coverage.scale_for_95},
                              {"evaluated", m.coverage.evaluated}};
     }
-    if (m.refined) {
-      nlohmann::json rj = scoresJson(m.render_refined);
-      rj["iterations"] = m.refine.iterations;
-      rj["mean_iter_ms"] = m.refine.mean_iter_ms;
-      rj["loss"] = m.refine.loss;
-      mj["refined"] = rj;
+    for (const RefinedScore& rs : m.refined) {
+      nlohmann::json rj = scoresJson(rs.render);
+      rj["iterations"] = rs.refine.iterations;
+      rj["mean_iter_ms"] = rs.refine.mean_iter_ms;
+      rj["loss"] = rs.refine.loss;
+      rj["mean_shift_m"] = rs.refine.mean_shift_m;
+      rj["mean_d2"] = rs.refine.mean_d2;
+      rj["at_gate"] = rs.refine.at_gate;
+      mj["refined"][rs.params] = rj;
     }
     j["modes"][m.mode] = mj;
     std::printf("%-12s %9zu %8.2f %8.2f %7.4f %8.3f %11.4f %11.4f %9.3f %9.2f\n", m.mode.c_str(),
                 m.gaussians, m.render.mean_psnr, m.render.mean_psnr_covered, m.render.mean_ssim,
                 m.render.mean_covered, m.surface.mean_m, m.surface.median_m, m.coverage.inside_95,
                 m.coverage.scale_for_95);
-    if (m.refined)
+    for (const RefinedScore& rs : m.refined)
       std::printf(
-          "%-12s refined (%d steps, %.0f ms/step, loss %.5f -> %.5f): PSNR %.2f dB, PSNRcov "
-          "%.2f, SSIM %.4f\n",
-          "", m.refine.iterations, m.refine.mean_iter_ms,
-          m.refine.loss.empty() ? 0.0 : m.refine.loss.front(),
-          m.refine.loss.empty() ? 0.0 : m.refine.loss.back(), m.render_refined.mean_psnr,
-          m.render_refined.mean_psnr_covered, m.render_refined.mean_ssim);
+          "%-12s refined %s (%d steps, %.0f ms/step, loss %.5f -> %.5f, mean shift %.4f m): "
+          "PSNR %.2f dB, PSNRcov %.2f, SSIM %.4f\n",
+          "", rs.params.c_str(), rs.refine.iterations, rs.refine.mean_iter_ms,
+          rs.refine.loss.empty() ? 0.0 : rs.refine.loss.front(),
+          rs.refine.loss.empty() ? 0.0 : rs.refine.loss.back(), rs.refine.mean_shift_m,
+          rs.render.mean_psnr, rs.render.mean_psnr_covered, rs.render.mean_ssim);
     if (m.surface.mean_certain_half_m > 0.0)
       std::printf("%-12s surface error of the more certain half: mean %.4f m, median %.4f m\n", "",
                   m.surface.mean_certain_half_m, m.surface.median_certain_half_m);
@@ -251,6 +262,9 @@ void addRender(CLI::App& app, ExitCode* rc) {
   cmd->add_option("--refine", q->refine,
                   "--compare: photometric refinement steps per map (= mapping.photometric_iters; "
                   "each mode is scored before and after)");
+  cmd->add_option("--refine-params", q->refine_params,
+                  "--compare: refine each map once per entry, e.g. 'appearance,means,all' "
+                  "(default: mapping.photometric_params); scored separately");
   cmd->add_option("--modes", q->modes,
                   "--compare: modes to build, e.g. 'uncertainty,isotropic' (default all three)");
   cmd->add_option("--set", q->sets, "override a mapping.* or frontend.* key: key=value");

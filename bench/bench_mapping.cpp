@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <filesystem>
+#include <string>
 #include <vector>
 
 #include "gvio/io/euroc_reader.hpp"
@@ -114,13 +115,23 @@ void BM_RefineStep(benchmark::State& state) {
     views.push_back(
         RefineView{d.frames[i].left, &d.rig.stereo.camera(0), d.poses[i] * d.rig.stereo.T_b_c(0)});
   cfg.photometric_iters = 1;
+  // Second argument: 0 appearance, 1 means (prior: the propagated covariance), 2 all.
+  cfg.photometric_params = std::vector<std::string>{"appearance", "means", "all"}[state.range(1)];
+  const std::vector<Mat3> prior = mapper.map().meanCovariances();
   for (auto _ : state) {
     std::rotate(views.begin(), views.begin() + 1, views.end());  // the next keyframe each step
-    benchmark::DoNotOptimize(refinePhotometric(&gs, views, cfg));
+    benchmark::DoNotOptimize(refinePhotometric(&gs, views, cfg, &prior));
   }
   state.counters["gaussians"] = static_cast<double>(gs.size());
+  state.SetLabel(cfg.photometric_params);
 }
-BENCHMARK(BM_RefineStep)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_RefineStep)
+    ->Args({1, 0})
+    ->Args({1, 1})
+    ->Args({1, 2})
+    ->Args({2, 0})
+    ->Args({2, 1})
+    ->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

@@ -159,9 +159,17 @@ mapping:
   render_near_m: 0.2  # renderer near plane (camera z, m)
   render_frustum_margin: 0.15  # Gaussians whose centre projects beyond the image enlarged by this fraction are culled
   render_threads: 1  # renderer threads (tiles are independent)
-  photometric_iters: 0  # photometric refinement of colours/opacities: Adam steps, one keyframe each (0 = off)
+  photometric_iters: 0  # photometric refinement against the keyframe images: Adam steps, one keyframe each (0 = off; gvio run: once, at the end)
+  photometric_params: "appearance"  # photometric refinement fits: appearance (intensities, opacities), means (+ means under their covariance prior), all (+ scales, rotations) (appearance|means|all)
   photometric_lr_colour: 0.02  # photometric refinement: Adam step size of the intensities
   photometric_lr_opacity: 0.05  # photometric refinement: Adam step size of the opacity logits
+  photometric_lr_mean: 0.05  # photometric refinement: Adam step of the means, in standard deviations of their prior
+  photometric_lr_scale: 0.005  # photometric refinement: Adam step size of the log scales
+  photometric_lr_rotation: 0.002  # photometric refinement: Adam step size of the rotation increments (rad)
+  photometric_mean_prior: 0.01  # photometric refinement: weight lambda of the Mahalanobis prior on the means (sigma_I^2)
+  photometric_mean_gate: 7.815  # photometric refinement: largest Mahalanobis d^2 of a mean from its start (0 = none)
+  photometric_keyframes: 20  # gvio run: keyframe images kept for the refinement (evenly thinned beyond)
+  photometric_image_scale: 1.0  # gvio run: the kept keyframe images are resized by this factor, (0, 1]
 dataset:
   format: "auto"  # dataset layout (auto: detected from the path) (auto|euroc|tumvi|4seasons|rosbag)
   calibration: ""  # Kalibr camchain for datasets without their own ("": the dataset's; relative to the config folder)

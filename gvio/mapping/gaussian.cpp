@@ -24,6 +24,18 @@ Mat3 scaleRotationToCovariance(const Vec3& scale, const Quat& rotation) {
   return R * scale.cwiseAbs2().asDiagonal() * R.transpose();
 }
 
+void covarianceGradientToScaleRotation(const Vec3& scale, const Quat& rotation,
+                                       const Mat3& dL_dSigma, Vec3* d_log_scale, Vec3* d_theta) {
+  const Mat3 R = rotation.normalized().toRotationMatrix();
+  const Mat3 G = 0.5 * (dL_dSigma + dL_dSigma.transpose());
+  const Mat3 M = R.transpose() * G * R;
+  const Vec3 s2 = scale.cwiseAbs2();
+  for (int k = 0; k < 3; ++k) (*d_log_scale)(k) = 2.0 * s2(k) * M(k, k);
+  // dSigma = R ([theta]x S^2 - S^2 [theta]x) R^T; tr(M dSigma) picks (s_i^2 - s_j^2) M_ij.
+  *d_theta = 2.0 * Vec3((s2(1) - s2(2)) * M(1, 2), (s2(2) - s2(0)) * M(2, 0),
+                        (s2(0) - s2(1)) * M(0, 1));
+}
+
 float shDcFromIntensity(double c) { return static_cast<float>((c - 0.5) / kShC0); }
 double intensityFromShDc(float f_dc) { return 0.5 + kShC0 * f_dc; }
 

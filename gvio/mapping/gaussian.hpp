@@ -27,6 +27,13 @@ void covarianceToScaleRotation(const Mat3& cov, double min_scale, double max_sca
                                Quat* rotation);
 Mat3 scaleRotationToCovariance(const Vec3& scale, const Quat& rotation);
 
+// Chain rule through Sigma = R diag(s^2) R^T: from G = dL/dSigma (symmetric, dL = tr(G dSigma))
+// to the gradient with respect to the log scales (s_k = exp(l_k)) and to a right rotation
+// increment theta (R <- R exp([theta]x)). With M = R^T G R:
+//   dL/dl_k = 2 s_k^2 M_kk,   dL/dtheta_x = 2 (s_1^2 - s_2^2) M_12  (cyclic in x, y, z).
+void covarianceGradientToScaleRotation(const Vec3& scale, const Quat& rotation,
+                                       const Mat3& dL_dSigma, Vec3* d_log_scale, Vec3* d_theta);
+
 // Gray intensity in [0,1] -> SH DC coefficient (the same for the three channels) and back.
 float shDcFromIntensity(double c);
 double intensityFromShDc(float f_dc);

@@ -118,4 +118,13 @@ std::vector<Gaussian> GaussianMap::gaussians() const {
   return out;
 }
 
+std::vector<Mat3> GaussianMap::meanCovariances() const {
+  std::vector<Mat3> out;
+  out.reserve(entries_.size());
+  for (const MapEntry& e : entries_)
+    out.push_back(mode_ == CovarianceMode::kUncertainty ? e.covariance()
+                                                        : toGaussian(e).covariance());
+  return out;
+}
+
 }  // namespace gvio

@@ -59,6 +59,10 @@ class GaussianMap {
   // The 3DGS primitives (shape rule of the mode, see MappingConfig::covariance_mode).
   Gaussian toGaussian(const MapEntry& e) const;
   std::vector<Gaussian> gaussians() const;
+  // The uncertainty of each entry's mean (same order as gaussians()), the prior of the
+  // photometric refinement: the fused propagated covariance Lambda^-1 (eq. 13 fused, voxel
+  // spread included) in the uncertainty mode; the sphere that is drawn in the baselines.
+  std::vector<Mat3> meanCovariances() const;
 
  private:
   int64_t voxelKey(const Vec3& p) const;

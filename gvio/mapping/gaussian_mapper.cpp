@@ -1,17 +1,20 @@
 #include "gvio/mapping/gaussian_mapper.hpp"
 
+#include <chrono>
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
 
 #include "gvio/mapping/gaussian_ply.hpp"
+#include "gvio/mapping/image_metrics.hpp"
+#include "gvio/mapping/splat_renderer.hpp"
 
 namespace gvio {
 
 KeyframeStereo::KeyframeStereo(const MappingConfig& cfg, const FrontendConfig& fe,
                                const StereoCalibration& calib, const LearnedMatcherFactory& learned)
     : cfg_(cfg) {
-  if (cfg.stride_px < 1) throw std::invalid_argument("mapping.stride_px must be >= 1");
+  validateMappingConfig(cfg);
   if (cfg.matcher != "dense" && cfg.matcher != "searaft")
     throw std::invalid_argument("mapping.matcher: expected dense or searaft, got '" + cfg.matcher +
                                 "'");
@@ -56,6 +59,7 @@ DenseStereoSamples KeyframeStereo::match(const cv::Mat& left, const cv::Mat& rig
 GaussianMapper::GaussianMapper(const MappingConfig& cfg, const FrontendConfig& fe,
                                const StereoCalibration& calib, const LearnedMatcherFactory& learned)
     : cfg_(cfg), calib_(calib), stereo_(cfg, fe, calib, learned), map_(cfg) {
+  // (KeyframeStereo, constructed first, has validated cfg.)
   sigma_obs_px2_ = cfg.sigma_obs_px2 >= 0.0 ? cfg.sigma_obs_px2 : fe.covariance.sigma_obs_px2;
   lambda_px2_ = cfg.lambda_px2 >= 0.0 ? cfg.lambda_px2 : fe.covariance.lambda_px2;
   if (!fe.covariance.weighting && cfg.lambda_px2 < 0.0) lambda_px2_ = 0.0;
@@ -66,6 +70,10 @@ GaussianMapper::GaussianMapper(const MappingConfig& cfg, const FrontendConfig& f
   limits_.max_rel_sigma = cfg.max_rel_sigma;
   limits_.max_condition = cfg.max_condition;
   limits_.refine_iters = cfg.refine_iters;
+  if (cfg.photometric_image_scale < 1.0)
+    refine_cam_ = std::make_unique<ScaledCamera>(calib.camera(0), cfg.photometric_image_scale);
+  else
+    refine_cam_ = calib.camera(0).clone();
 }
 
 KeyframePoints GaussianMapper::triangulateKeyframe(const StereoFrame& frame, const SE3& T_w_b) {
@@ -133,10 +141,69 @@ void GaussianMapper::addKeyframe(const StereoFrame& frame, const SE3& T_w_b) {
   ++stats_.keyframes;
   stats_.verify += kf.verify;
   stats_.triangulation += kf.triangulation;
+  if (cfg_.photometric_iters > 0) keepImage(frame, kf.T_w_c0);
+  refined_.clear();  // the map changed: an earlier refinement no longer applies
+  refinement_.done = false;
+}
+
+void GaussianMapper::keepImage(const StereoFrame& frame, const SE3& T_w_c0) {
+  const int seen = keyframes_seen_++;
+  if (seen % keep_every_ != 0) return;
+  KeptImage k{frame.index, T_w_c0, cv::Mat()};
+  if (refine_cam_->width() != frame.left.cols || refine_cam_->height() != frame.left.rows)
+    cv::resize(frame.left, k.image, cv::Size(refine_cam_->width(), refine_cam_->height()), 0, 0,
+               cv::INTER_AREA);
+  else
+    k.image = frame.left.clone();  // the frame's pixels may be reused by the reader
+  kept_.push_back(std::move(k));
+  if (static_cast<int>(kept_.size()) <= cfg_.photometric_keyframes) return;
+  // Full: keep every second one (those whose keyframe count is a multiple of 2 keep_every_).
+  std::vector<KeptImage> thinned;
+  for (size_t i = 0; i < kept_.size(); i += 2) thinned.push_back(std::move(kept_[i]));
+  kept_.swap(thinned);
+  keep_every_ *= 2;
+}
+
+namespace {
+double meanPsnr(const SplatRenderer& r, const std::vector<Gaussian>& gs,
+                const std::vector<RefineView>& views) {
+  double s = 0.0;
+  for (const RefineView& v : views) s += psnr(r.render(gs, *v.camera, v.T_w_c).image, v.image);
+  return views.empty() ? 0.0 : s / views.size();
+}
+}  // namespace
+
+const MapRefinement& GaussianMapper::refine() {
+  ScopedTimer timer(&timers_, "mapping.refine");
+  const auto t0 = std::chrono::steady_clock::now();
+  MapRefinement& r = refinement_;
+  r = MapRefinement{};
+  r.keyframes_kept = static_cast<int>(kept_.size());
+  r.keyframes_seen = keyframes_seen_;
+  r.image_width = refine_cam_->width();
+  r.image_height = refine_cam_->height();
+  std::vector<Gaussian> gs = map_.gaussians();
+  if (cfg_.photometric_iters <= 0 || kept_.empty() || gs.empty()) return r;
+  std::vector<RefineView> views;
+  for (const KeptImage& k : kept_) views.push_back(RefineView{k.image, refine_cam_.get(), k.T_w_c0});
+  const SplatRenderer renderer(cfg_);
+  r.psnr_before_db = meanPsnr(renderer, gs, views);
+  const std::vector<Mat3> prior = map_.meanCovariances();
+  r.stats = refinePhotometric(&gs, views, cfg_, &prior);
+  r.psnr_after_db = meanPsnr(renderer, gs, views);
+  refined_ = std::move(gs);
+  r.done = true;
+  r.total_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  return r;
+}
+
+std::vector<Gaussian> GaussianMapper::gaussians() const {
+  return refinement_.done ? refined_ : map_.gaussians();
 }
 
 void GaussianMapper::writePly(const std::string& path) const {
-  writeGaussianPly(path, map_.gaussians());
+  writeGaussianPly(path, gaussians());
 }
 
 }  // namespace gvio

@@ -15,6 +15,7 @@
 #include "gvio/io/dataset.hpp"
 #include "gvio/mapping/gaussian_map.hpp"
 #include "gvio/mapping/mapping_config.hpp"
+#include "gvio/mapping/photometric_refine.hpp"
 #include "gvio/mapping/triangulation.hpp"
 
 namespace gvio {
@@ -59,6 +60,18 @@ struct MappingStats {
   TriangulationCounts triangulation;
 };
 
+// What GaussianMapper::refine() did: the photometric refinement against the kept keyframes.
+struct MapRefinement {
+  bool done = false;
+  int keyframes_kept = 0;     // images refined against (at most cfg.photometric_keyframes)
+  int keyframes_seen = 0;     // keyframes mapped
+  int image_width = 0, image_height = 0;  // of the kept images (photometric_image_scale)
+  RefineStats stats;
+  // Mean PSNR of the kept keyframes (their own images, at the kept resolution) before and after.
+  double psnr_before_db = 0.0, psnr_after_db = 0.0;
+  double total_ms = 0.0;  // PSNR renders included
+};
+
 class GaussianMapper {
  public:
   // fe supplies the verifier thresholds (eps_net, eps_geo), the dense matcher settings and,
@@ -74,11 +87,24 @@ class GaussianMapper {
   // Drops the least informative entries beyond cfg.max_gaussians.
   static void fuseInto(const KeyframePoints& kf, GaussianMap* map);
 
+  // With cfg.photometric_iters > 0 the mapper keeps the left images of at most
+  // cfg.photometric_keyframes keyframes (resized by photometric_image_scale) and their poses:
+  // when full, every second kept image is dropped and from then on only every 2^k-th keyframe is
+  // kept, so the kept set stays evenly spread over the run. refine() fits the map to them
+  // (photometric_refine.hpp) and scores them before and after; the refined Gaussians replace
+  // map().gaussians() in gaussians() and writePly(). Keyframes added later are fused into the map
+  // as usual but the refined values are dropped (refine() is meant for the end of a run).
+  const MapRefinement& refine();
+  const MapRefinement& refinement() const { return refinement_; }
+  size_t keptKeyframes() const { return kept_.size(); }
+  // The final primitives: the refined ones after refine(), else map().gaussians().
+  std::vector<Gaussian> gaussians() const;
+
   const GaussianMap& map() const { return map_; }
   const MappingStats& stats() const { return stats_; }
   const TimerRegistry& timers() const { return timers_; }
   const MappingConfig& config() const { return cfg_; }
-  // map().gaussians() in the 3DGS PLY layout (gaussian_ply.hpp).
+  // gaussians() in the 3DGS PLY layout (gaussian_ply.hpp).
   void writePly(const std::string& path) const;
 
   double sigmaObsPx2() const { return sigma_obs_px2_; }
@@ -94,6 +120,19 @@ class GaussianMapper {
   double lambda_px2_ = 0.0;
   MappingStats stats_;
   TimerRegistry timers_;
+  // Kept keyframe images for refine().
+  struct KeptImage {
+    int index;
+    SE3 T_w_c0;
+    cv::Mat image;  // CV_8UC1, refine_cam_'s size
+  };
+  void keepImage(const StereoFrame& frame, const SE3& T_w_c0);
+  std::vector<KeptImage> kept_;
+  int keep_every_ = 1;
+  int keyframes_seen_ = 0;
+  std::unique_ptr<CameraModel> refine_cam_;  // camera 0 at the kept resolution
+  std::vector<Gaussian> refined_;
+  MapRefinement refinement_;
 };
 
 }  // namespace gvio

@@ -79,6 +79,52 @@ TEST(GaussianMapper, BuildsABoundedMapFromKeyframesAndWritesIt) {
   fs::remove(ply);
 }
 
+// The mapper keeps at most photometric_keyframes images, evenly thinned, at the reduced
+// resolution, and refine() raises their PSNR; the refined map is what writePly writes.
+TEST(GaussianMapper, KeepsBoundedKeyframeImagesAndRefinesAgainstThem) {
+  EurocReader reader(cleanRoom());
+  const std::vector<StampedPose> gt = readTrajectory(*reader.groundTruthPath());
+  MappingConfig cfg;
+  cfg.stride_px = 8;
+  cfg.photometric_iters = 6;
+  cfg.photometric_keyframes = 4;
+  cfg.photometric_image_scale = 0.5;
+  cfg.photometric_params = "means";
+  GaussianMapper mapper(cfg, FrontendConfig{}, reader.calibration().stereo);
+  DatasetEvent ev;
+  int kfs = 0;
+  while (reader.next(&ev) && kfs < 10) {
+    if (ev.type != DatasetEvent::Type::kFrame || ev.frame.index % 2 != 0) continue;
+    SE3 T_w_b;
+    ASSERT_TRUE(interpolatePose(gt, ev.frame.t, &T_w_b));
+    mapper.addKeyframe(ev.frame, T_w_b);
+    ++kfs;
+    EXPECT_LE(mapper.keptKeyframes(), 4u);
+  }
+  EXPECT_EQ(mapper.keptKeyframes(), 3u);  // keyframes 0, 4, 8 of 10 (every 4th after thinning twice)
+  const std::vector<Gaussian> before = mapper.gaussians();
+  const MapRefinement& r = mapper.refine();
+  ASSERT_TRUE(r.done);
+  EXPECT_EQ(r.keyframes_kept, 3);
+  EXPECT_EQ(r.keyframes_seen, 10);
+  EXPECT_EQ(r.image_width, 376);
+  EXPECT_EQ(r.image_height, 240);
+  EXPECT_EQ(r.stats.iterations, 6);
+  std::printf("mapper refinement: %zu Gaussians, keyframe PSNR %.2f -> %.2f dB, %.0f ms/step\n",
+              before.size(), r.psnr_before_db, r.psnr_after_db, r.stats.mean_iter_ms);
+  EXPECT_GT(r.psnr_after_db, r.psnr_before_db + 0.2);
+  const std::vector<Gaussian> after = mapper.gaussians();
+  ASSERT_EQ(after.size(), before.size());
+  EXPECT_NE(after[0].mean, before[0].mean);
+  const std::string ply = (fs::temp_directory_path() /
+                           ("gvio_mapping_test_refined_" + std::to_string(::getpid()) + ".ply")).string();
+  mapper.writePly(ply);
+  const std::vector<Gaussian> read = readGaussianPly(ply);
+  ASSERT_EQ(read.size(), after.size());
+  EXPECT_NEAR(read[0].opacity, after[0].opacity, 1e-5);
+  fs::remove(ply);
+}
+
 TEST(GaussianMapper, RejectsBadConfiguration) {
   const RigCalibration rig = eurocRig();
   MappingConfig cfg;
@@ -89,6 +135,9 @@ TEST(GaussianMapper, RejectsBadConfiguration) {
   EXPECT_THROW(GaussianMapper(cfg, fe, rig.stereo), std::runtime_error);
   cfg.matcher = "dense";
   cfg.covariance_mode = "round";
+  EXPECT_THROW(GaussianMapper(cfg, fe, rig.stereo), std::invalid_argument);
+  cfg.covariance_mode = "uncertainty";
+  cfg.photometric_image_scale = 0.0;
   EXPECT_THROW(GaussianMapper(cfg, fe, rig.stereo), std::invalid_argument);
 }
 

@@ -27,6 +27,33 @@ TEST(Gaussian, EigenDecompositionRoundTripsTheCovariance) {
   }
 }
 
+TEST(Gaussian, ScaleRotationGradientMatchesNumericDifferentiation) {
+  // L(Sigma) = tr(W Sigma) + 0.5 tr(Sigma V Sigma) with random W, V: a non-linear test loss.
+  const Mat3 W = (Mat3() << 1.0, -0.4, 0.3, 0.2, 2.0, -0.7, 0.5, 0.1, -1.3).finished();
+  const Mat3 V = (Mat3() << 3.0, 0.5, -0.2, 0.5, 1.0, 0.4, -0.2, 0.4, 2.0).finished();
+  auto loss = [&](const Mat3& S) { return (W * S).trace() + 0.5 * (S * V * S).trace(); };
+  const Vec3 scale(0.02, 0.05, 0.11);
+  const Quat q = so3::expQuat(Vec3(0.4, -1.1, 0.7));
+  const Mat3 S0 = scaleRotationToCovariance(scale, q);
+  const Mat3 G = W.transpose() + 0.5 * (V * S0 + S0 * V).transpose();  // dL/dSigma
+  Vec3 d_l, d_t;
+  covarianceGradientToScaleRotation(scale, q, G, &d_l, &d_t);
+  const double h = 1e-6;
+  for (int k = 0; k < 3; ++k) {
+    Vec3 lp = scale, lm = scale;
+    lp(k) *= std::exp(h);
+    lm(k) *= std::exp(-h);
+    const double num_l = (loss(scaleRotationToCovariance(lp, q)) -
+                          loss(scaleRotationToCovariance(lm, q))) / (2 * h);
+    const Vec3 e = Vec3::Unit(k) * h;
+    const double num_t = (loss(scaleRotationToCovariance(scale, q * so3::expQuat(e))) -
+                          loss(scaleRotationToCovariance(scale, q * so3::expQuat(-e)))) / (2 * h);
+    EXPECT_NEAR(d_l(k), num_l, 1e-6 * std::abs(num_l) + 1e-10) << k;
+    EXPECT_NEAR(d_t(k), num_t, 1e-6 * std::abs(num_t) + 1e-10) << k;
+  }
+  EXPECT_GT(d_t.norm(), 1e-4);
+}
+
 TEST(Gaussian, ScalesAreClamped) {
   Vec3 s;
   Quat q;

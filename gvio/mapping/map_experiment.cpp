@@ -186,15 +186,28 @@ MapExperimentResult runMapExperiment(const MapExperimentOptions& o) {
     }
     ms.render = renderAndScore(gs, o.dataset, traj, res.eval_frames, o.mapping, dir, &res.warnings);
     if (o.mapping.photometric_iters > 0 && !views.empty()) {
-      ms.refine = refinePhotometric(&gs, views, o.mapping);
-      ms.refined = true;
-      const std::string rdir = dir.empty() ? "" : (fs::path(dir) / "refined").string();
-      if (!rdir.empty()) {
-        fs::create_directories(rdir);
-        writeGaussianPly((fs::path(rdir) / "map.ply").string(), gs);
+      // The means' prior: the propagated covariance (uncertainty), the drawn spheres (baselines).
+      std::vector<Mat3> prior;
+      if (maps[i].mode() == CovarianceMode::kUncertainty) prior = maps[i].meanCovariances();
+      std::vector<std::string> params = o.refine_params;
+      if (params.empty()) params.push_back(o.mapping.photometric_params);
+      for (const std::string& p : params) {
+        MappingConfig rc = o.mapping;
+        rc.photometric_params = p;
+        RefinedScore rs;
+        rs.params = p;
+        std::vector<Gaussian> refined = gs;
+        rs.refine = refinePhotometric(&refined, views, rc, prior.empty() ? nullptr : &prior);
+        std::string rdir;
+        if (!dir.empty()) {
+          rdir = (fs::path(dir) / (params.size() == 1 ? "refined" : "refined_" + p)).string();
+          fs::create_directories(rdir);
+          writeGaussianPly((fs::path(rdir) / "map.ply").string(), refined);
+        }
+        rs.render =
+            renderAndScore(refined, o.dataset, traj, res.eval_frames, rc, rdir, &res.warnings);
+        ms.refined.push_back(std::move(rs));
       }
-      ms.render_refined =
-          renderAndScore(gs, o.dataset, traj, res.eval_frames, o.mapping, rdir, &res.warnings);
     }
     if (res.has_truth) {
       ms.surface = surfaceError(maps[i], truth, cam0);

@@ -48,8 +48,10 @@ struct MapExperimentOptions {
   int max_frames = 0;       // 0: all frames
   int max_eval_frames = 8;  // held-out frames: midpoints between keyframes, evenly subsampled
   // covariance_mode is overridden per mode; photometric_iters > 0: each mode's map is also
-  // refined against the keyframe images (photometric_refine.hpp) and scored again.
+  // refined against the keyframe images (photometric_refine.hpp) and scored again, once per
+  // entry of refine_params (empty: mapping.photometric_params alone).
   MappingConfig mapping;
+  std::vector<std::string> refine_params;
   FrontendConfig frontend;
   std::vector<std::string> modes = {"uncertainty", "isotropic", "footprint"};
   // Isotropic baseline size; <= 0: the median footprint_k * footprint of the samples.
@@ -60,13 +62,17 @@ struct MapExperimentOptions {
   std::function<cv::Mat(TimeNs t)> truth_depth;
 };
 
+struct RefinedScore {
+  std::string params;  // photometric_params
+  RenderScores render;  // after the photometric refinement
+  RefineStats refine;
+};
+
 struct ModeScore {
   std::string mode;
   size_t gaussians = 0;
   RenderScores render;  // the map as built
-  bool refined = false;
-  RenderScores render_refined;  // after the photometric refinement (refined only)
-  RefineStats refine;
+  std::vector<RefinedScore> refined;  // one per refine_params entry (photometric_iters > 0)
   SurfaceErrorStats surface;
   CoverageStats coverage;
 };

@@ -1,5 +1,7 @@
 #include "gvio/mapping/mapping_config.hpp"
 
+#include <stdexcept>
+
 namespace gvio {
 
 void bindMappingConfig(ConfigSchema& s, MappingConfig* c, const std::string& prefix) {
@@ -43,11 +45,65 @@ void bindMappingConfig(ConfigSchema& s, MappingConfig* c, const std::string& pre
         "Gaussians whose centre projects beyond the image enlarged by this fraction are culled");
   s.add(p + "render_threads", &c->render_threads, "renderer threads (tiles are independent)");
   s.add(p + "photometric_iters", &c->photometric_iters,
-        "photometric refinement of colours/opacities: Adam steps, one keyframe each (0 = off)");
+        "photometric refinement against the keyframe images: Adam steps, one keyframe each "
+        "(0 = off; gvio run: once, at the end)");
+  s.addChoice(p + "photometric_params", &c->photometric_params, {"appearance", "means", "all"},
+              "photometric refinement fits: appearance (intensities, opacities), means (+ means "
+              "under their covariance prior), all (+ scales, rotations)");
   s.add(p + "photometric_lr_colour", &c->photometric_lr_colour,
         "photometric refinement: Adam step size of the intensities");
   s.add(p + "photometric_lr_opacity", &c->photometric_lr_opacity,
         "photometric refinement: Adam step size of the opacity logits");
+  s.add(p + "photometric_lr_mean", &c->photometric_lr_mean,
+        "photometric refinement: Adam step of the means, in standard deviations of their prior");
+  s.add(p + "photometric_lr_scale", &c->photometric_lr_scale,
+        "photometric refinement: Adam step size of the log scales");
+  s.add(p + "photometric_lr_rotation", &c->photometric_lr_rotation,
+        "photometric refinement: Adam step size of the rotation increments (rad)");
+  s.add(p + "photometric_mean_prior", &c->photometric_mean_prior,
+        "photometric refinement: weight lambda of the Mahalanobis prior on the means (sigma_I^2)");
+  s.add(p + "photometric_mean_gate", &c->photometric_mean_gate,
+        "photometric refinement: largest Mahalanobis d^2 of a mean from its start (0 = none)");
+  s.add(p + "photometric_keyframes", &c->photometric_keyframes,
+        "gvio run: keyframe images kept for the refinement (evenly thinned beyond)");
+  s.add(p + "photometric_image_scale", &c->photometric_image_scale,
+        "gvio run: the kept keyframe images are resized by this factor, (0, 1]");
+}
+
+namespace {
+void require(bool ok, const std::string& key, const std::string& what, double value) {
+  if (ok) return;
+  std::string v = std::to_string(value);
+  if (v.find('.') != std::string::npos) {
+    v.erase(v.find_last_not_of('0') + 1);
+    if (v.back() == '.') v.pop_back();
+  }
+  throw std::invalid_argument("mapping." + key + " must be " + what + ", got " + v);
+}
+}  // namespace
+
+void validateMappingConfig(const MappingConfig& c) {
+  require(c.stride_px >= 1, "stride_px", ">= 1", c.stride_px);
+  require(c.voxel_m > 0.0, "voxel_m", "> 0", c.voxel_m);
+  require(c.photometric_iters >= 0, "photometric_iters", ">= 0", c.photometric_iters);
+  if (c.photometric_params != "appearance" && c.photometric_params != "means" &&
+      c.photometric_params != "all")
+    throw std::invalid_argument("mapping.photometric_params: expected appearance, means or all, got '" +
+                                c.photometric_params + "'");
+  require(c.photometric_lr_colour > 0.0, "photometric_lr_colour", "> 0", c.photometric_lr_colour);
+  require(c.photometric_lr_opacity > 0.0, "photometric_lr_opacity", "> 0",
+          c.photometric_lr_opacity);
+  require(c.photometric_lr_mean > 0.0, "photometric_lr_mean", "> 0", c.photometric_lr_mean);
+  require(c.photometric_lr_scale > 0.0, "photometric_lr_scale", "> 0", c.photometric_lr_scale);
+  require(c.photometric_lr_rotation > 0.0, "photometric_lr_rotation", "> 0",
+          c.photometric_lr_rotation);
+  require(c.photometric_mean_prior >= 0.0, "photometric_mean_prior", ">= 0",
+          c.photometric_mean_prior);
+  require(c.photometric_mean_gate >= 0.0, "photometric_mean_gate", ">= 0 (0 = no bound)",
+          c.photometric_mean_gate);
+  require(c.photometric_keyframes >= 1, "photometric_keyframes", ">= 1", c.photometric_keyframes);
+  require(c.photometric_image_scale > 0.0 && c.photometric_image_scale <= 1.0,
+          "photometric_image_scale", "in (0, 1]", c.photometric_image_scale);
 }
 
 }  // namespace gvio

@@ -59,12 +59,31 @@ struct MappingConfig {
   double render_near_m = 0.2;           // Gaussians nearer than this (camera z) are not drawn
   double render_frustum_margin = 0.15;  // ... nor those projecting beyond this image fraction
 
-  // Optional photometric refinement (photometric_refine.hpp) of the Gaussians' intensities and
-  // opacities against the keyframe images: Adam steps, one keyframe image per step in turn.
+  // Optional photometric refinement (photometric_refine.hpp) of the Gaussians against the
+  // keyframe images: Adam steps, one keyframe image per step in turn. In `gvio run` it runs once,
+  // at the end, on the kept keyframe images with their estimated poses, before map.ply is written.
   int photometric_iters = 0;             // 0: off
+  // appearance: intensities and opacities; means: also the means, under the Mahalanobis prior of
+  // their propagated covariance; all: also the scales and rotations.
+  std::string photometric_params = "appearance";
   double photometric_lr_colour = 0.02;   // Adam step on the gray intensity in [0,1]
   double photometric_lr_opacity = 0.05;  // Adam step on logit(opacity)
+  // Means move in the whitened offset z = L^-1 (mean - mean_0), Sigma_0 = L L^T its propagated
+  // covariance: a step of lr is lr standard deviations, so uncertain directions move more.
+  double photometric_lr_mean = 0.05;
+  double photometric_lr_scale = 0.005;     // Adam step on log(scale)
+  double photometric_lr_rotation = 0.002;  // Adam step on the rotation increment (rad)
+  // Prior: per step, loss = MSE + lambda / N_px * sum |z|^2 -- the negative log posterior with a
+  // photometric noise sigma_I^2 = lambda (intensities in [0,1]), scaled by 2 sigma_I^2 / N_px.
+  double photometric_mean_prior = 0.01;
+  // Hard bound |z|^2 <= gate (chi2_3 95% = 7.815: the mean stays inside its 95% ellipsoid).
+  double photometric_mean_gate = 7.815;  // 0: no bound
+  int photometric_keyframes = 20;          // gvio run: keyframe images kept (evenly thinned)
+  double photometric_image_scale = 1.0;    // gvio run: kept images resized by this, (0, 1]
 };
+
+// Throws std::invalid_argument naming the mapping.* key of the first out-of-range value.
+void validateMappingConfig(const MappingConfig& cfg);
 
 // Binds every field under `prefix` (default "mapping"). The pointers stay valid while *cfg lives.
 void bindMappingConfig(ConfigSchema& schema, MappingConfig* cfg,

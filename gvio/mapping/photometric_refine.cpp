@@ -1,5 +1,6 @@
 #include "gvio/mapping/photometric_refine.hpp"
 
+#include <Eigen/Cholesky>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -22,13 +23,40 @@ struct Adam {
   }
 };
 
+// The means' parameterisation: mean = mean_0 + L z, Sigma_0 = L L^T.
+struct MeanState {
+  std::vector<Vec3> mean0, z;
+  std::vector<Mat3> L;  // zero where Sigma_0 is not positive definite (that mean stays fixed)
+};
+
+MeanState initMeans(const std::vector<Gaussian>& gs, const std::vector<Mat3>* prior_cov) {
+  MeanState s;
+  const size_t n = gs.size();
+  s.mean0.resize(n);
+  s.z.assign(n, Vec3::Zero());
+  s.L.assign(n, Mat3::Zero());
+  for (size_t i = 0; i < n; ++i) {
+    s.mean0[i] = gs[i].mean;
+    const Mat3 S = prior_cov ? (*prior_cov)[i] : gs[i].covariance();
+    const Eigen::LLT<Mat3> llt(0.5 * (S + S.transpose()));
+    if (llt.info() == Eigen::Success && S.allFinite()) s.L[i] = llt.matrixL();
+  }
+  return s;
+}
+
 }  // namespace
 
 RefineStats refinePhotometric(std::vector<Gaussian>* gaussians,
-                              const std::vector<RefineView>& views, const MappingConfig& cfg) {
+                              const std::vector<RefineView>& views, const MappingConfig& cfg,
+                              const std::vector<Mat3>* prior_cov) {
+  validateMappingConfig(cfg);
   RefineStats st;
   if (cfg.photometric_iters <= 0 || views.empty() || gaussians->empty()) return st;
   const size_t n = gaussians->size();
+  if (prior_cov && prior_cov->size() != n)
+    throw std::invalid_argument("refinePhotometric: one prior covariance per Gaussian expected");
+  const bool means = cfg.photometric_params != "appearance";
+  const bool shape = cfg.photometric_params == "all";
   std::vector<double> c(n), x(n);
   for (size_t i = 0; i < n; ++i) {
     const Gaussian& g = (*gaussians)[i];
@@ -39,14 +67,24 @@ RefineStats refinePhotometric(std::vector<Gaussian>* gaussians,
     x[i] = logit(g.opacity);
   }
   Adam adam_c(cfg.photometric_lr_colour, n), adam_o(cfg.photometric_lr_opacity, n);
+  MeanState ms;
+  if (means) ms = initMeans(*gaussians, prior_cov);
+  Adam adam_z(cfg.photometric_lr_mean, means ? 3 * n : 0);
+  Adam adam_l(cfg.photometric_lr_scale, shape ? 3 * n : 0);
+  Adam adam_r(cfg.photometric_lr_rotation, shape ? 3 * n : 0);
+  const double log_min = std::log(cfg.min_scale_m), log_max = std::log(cfg.max_scale_m);
+  const double gate = cfg.photometric_mean_gate;
   const SplatRenderer renderer(cfg);
   SplatGradients grads;
+  grads.geometry = means;
   double total_ms = 0.0;
   for (int it = 1; it <= cfg.photometric_iters; ++it) {
     const auto t0 = std::chrono::steady_clock::now();
     const RefineView& view = views[(it - 1) % views.size()];
     st.loss.push_back(
         renderer.lossAndGradients(*gaussians, *view.camera, view.T_w_c, view.image, &grads));
+    const double prior_w =
+        cfg.photometric_mean_prior / (double(view.camera->width()) * view.camera->height());
     for (size_t i = 0; i < n; ++i) {
       Gaussian& g = (*gaussians)[i];
       adam_c.step(i, grads.d_intensity[i], it, &c[i]);
@@ -57,13 +95,73 @@ RefineStats refinePhotometric(std::vector<Gaussian>* gaussians,
       const float dc = shDcFromIntensity(c[i]);
       g.f_dc = {dc, dc, dc};
       g.opacity = sigmoid(x[i]);
+      if (means && !ms.L[i].isZero()) {
+        // dL/dz = L^T dL/dmean + 2 lambda / N_px z.
+        const Vec3 gz = ms.L[i].transpose() * grads.d_mean[i] + 2.0 * prior_w * ms.z[i];
+        for (int k = 0; k < 3; ++k) adam_z.step(3 * i + k, gz(k), it, &ms.z[i](k));
+        const double d2 = ms.z[i].squaredNorm();
+        if (gate > 0.0 && d2 > gate) ms.z[i] *= std::sqrt(gate / d2);
+        g.mean = ms.mean0[i] + ms.L[i] * ms.z[i];
+      }
+      if (shape) {
+        Vec3 d_log_scale, d_theta;
+        covarianceGradientToScaleRotation(g.scale, g.rotation, grads.d_cov[i], &d_log_scale,
+                                          &d_theta);
+        Vec3 step = Vec3::Zero();
+        for (int k = 0; k < 3; ++k) {
+          double l = std::log(g.scale(k));
+          adam_l.step(3 * i + k, d_log_scale(k), it, &l);
+          g.scale(k) = std::exp(std::clamp(l, log_min, log_max));
+          adam_r.step(3 * i + k, d_theta(k), it, &step(k));
+        }
+        g.rotation = (g.rotation * so3::expQuat(step)).normalized();
+      }
     }
     total_ms +=
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     ++st.iterations;
   }
   st.mean_iter_ms = total_ms / st.iterations;
+  if (means) {
+    for (size_t i = 0; i < n; ++i) {
+      const double d2 = ms.z[i].squaredNorm();
+      st.mean_shift_m += ((*gaussians)[i].mean - ms.mean0[i]).norm() / n;
+      st.mean_d2 += d2 / n;
+      st.at_gate += (gate > 0.0 && d2 >= gate * (1.0 - 1e-9)) ? 1.0 / n : 0.0;
+    }
+  }
   return st;
+}
+
+ScaledCamera::ScaledCamera(const CameraModel& base, double scale)
+    : CameraModel(std::max(1, static_cast<int>(std::lround(base.width() * scale))),
+                  std::max(1, static_cast<int>(std::lround(base.height() * scale)))),
+      base_(base.clone()),
+      scale_(scale) {
+  if (!(scale > 0.0)) throw std::invalid_argument("ScaledCamera: scale must be > 0");
+}
+
+bool ScaledCamera::project(const Vec3& p_c, Vec2* uv, Mat23* J) const {
+  Vec2 b;
+  if (!base_->project(p_c, &b, J)) return false;
+  *uv = scale_ * (b + Vec2::Constant(0.5)) - Vec2::Constant(0.5);
+  if (J) *J *= scale_;
+  return true;
+}
+
+bool ScaledCamera::unproject(const Vec2& uv, Vec3* bearing) const {
+  return base_->unproject((uv + Vec2::Constant(0.5)) / scale_ - Vec2::Constant(0.5), bearing);
+}
+
+std::vector<double> ScaledCamera::params() const {
+  std::vector<double> p = {scale_};
+  const std::vector<double> b = base_->params();
+  p.insert(p.end(), b.begin(), b.end());
+  return p;
+}
+
+std::unique_ptr<CameraModel> ScaledCamera::clone() const {
+  return std::make_unique<ScaledCamera>(*base_, scale_);
 }
 
 }  // namespace gvio

@@ -86,6 +86,58 @@ TEST(PhotometricRefine, GradientsMatchNumericDifferentiation) {
   EXPECT_NEAR(r.lossAndGradients(gs, cam, T, t8, &g8), mse(r, gs, cam, T, t8f), 1e-7);
 }
 
+// dL/dmean (world) and, through covarianceGradientToScaleRotation, dL/dlog(scale) and dL/dtheta
+// (R <- R exp(theta)) against central differences of the rendered MSE, on a distorted camera
+// (so that the projection Jacobian's own dependence on the mean is exercised).
+TEST(PhotometricRefine, GeometryGradientsMatchNumericDifferentiation) {
+  const PinholeRadtan cam(80, 60, {60.0, 55.0, 39.5, 29.5}, {-0.28, 0.07, 2e-4, -3e-4});
+  MappingConfig cfg;
+  cfg.min_alpha = 1e-9;
+  cfg.background = 0.3;
+  cfg.render_threads = 2;
+  const SE3 T(so3::expQuat(Vec3(0.02, -0.03, 0.01)), Vec3(0.05, 0.0, -0.1));
+  const std::vector<Gaussian> gs = scene(7);
+  cv::Mat target(cam.height(), cam.width(), CV_32FC1);
+  cv::randu(target, 0.0, 1.0);
+  const SplatRenderer r(cfg);
+  SplatGradients g;
+  g.geometry = true;
+  r.lossAndGradients(gs, cam, T, target, &g);
+  ASSERT_EQ(g.d_mean.size(), gs.size());
+  ASSERT_EQ(g.d_cov.size(), gs.size());
+  auto diff = [&](int i, auto&& perturb, double h) {
+    auto plus = gs, minus = gs;
+    perturb(&plus[i], h);
+    perturb(&minus[i], -h);
+    return (mse(r, plus, cam, T, target) - mse(r, minus, cam, T, target)) / (2 * h);
+  };
+  double max_rel = 0.0;
+  for (size_t i = 0; i < gs.size(); ++i) {
+    Vec3 d_l, d_t;
+    covarianceGradientToScaleRotation(gs[i].scale, gs[i].rotation, g.d_cov[i], &d_l, &d_t);
+    for (int k = 0; k < 3; ++k) {
+      const double num_m = diff(i, [k](Gaussian* q, double h) { q->mean(k) += h; }, 1e-3);
+      const double num_l = diff(i, [k](Gaussian* q, double h) { q->scale(k) *= std::exp(h); }, 1e-3);
+      const double num_t = diff(
+          i,
+          [k](Gaussian* q, double h) { q->rotation = q->rotation * so3::expQuat(Vec3::Unit(k) * h); },
+          1e-3);
+      EXPECT_NEAR(g.d_mean[i](k), num_m, 5e-3 * std::abs(num_m) + 3e-7) << i << " " << k;
+      EXPECT_NEAR(d_l(k), num_l, 5e-3 * std::abs(num_l) + 3e-7) << i << " " << k;
+      EXPECT_NEAR(d_t(k), num_t, 5e-3 * std::abs(num_t) + 3e-7) << i << " " << k;
+      if (std::abs(num_m) > 1e-4)
+        max_rel = std::max(max_rel, std::abs(g.d_mean[i](k) - num_m) / std::abs(num_m));
+    }
+    EXPECT_GT(g.d_mean[i].norm(), 1e-5) << i;  // every Gaussian is visible
+  }
+  std::printf("mean gradient: max relative error %.2g (components > 1e-4)\n", max_rel);
+  EXPECT_LT(max_rel, 2e-3);
+  // Without the request, no geometry gradients are computed.
+  SplatGradients plain;
+  r.lossAndGradients(gs, cam, T, target, &plain);
+  EXPECT_TRUE(plain.d_mean.empty());
+}
+
 TEST(PhotometricRefine, OpacityGradientIsZeroWhereAlphaIsClamped) {
   const PinholeRadtan cam = smallPinhole();
   MappingConfig cfg;
@@ -146,6 +198,127 @@ TEST(PhotometricRefine, RecoversIntensitiesAndOpacitiesFromImages) {
   const double after = mse(SplatRenderer(cfg), gs, cam, T_novel, novel);
   std::printf("novel-view MSE %.3g -> %.3g\n", before, after);
   EXPECT_LT(after, 0.02 * before);
+}
+
+// Means displaced from the truth by 4 cm (1.2 px) move back under the refinement of "means" (the
+// appearance alone cannot), and the Mahalanobis gate holds each mean inside its prior ellipsoid.
+TEST(PhotometricRefine, MeansMoveBackWithinTheirPriorAndTheGateHolds) {
+  const PinholeRadtan cam = smallPinhole();
+  MappingConfig cfg;
+  cfg.background = 0.0;
+  cfg.max_scale_m = 1.0;  // the scene's Gaussians are 5-16 cm
+  const std::vector<Gaussian> truth = scene(11);
+  std::vector<RefineView> views;
+  for (int k = 0; k < 3; ++k) {
+    RefineView v;
+    v.camera = &cam;
+    v.T_w_c = SE3(so3::expQuat(Vec3(0.0, 0.05 * (k - 1), 0.0)), Vec3(0.1 * (k - 1), 0.0, 0.0));
+    v.image = SplatRenderer(cfg).render(truth, cam, v.T_w_c).image;
+    views.push_back(v);
+  }
+  std::mt19937 rng(3);
+  std::normal_distribution<double> n01;
+  std::vector<Gaussian> start = truth;
+  for (Gaussian& g : start) g.mean += Vec3(n01(rng), n01(rng), 0.0).normalized() * 0.04;
+  auto meanError = [&](const std::vector<Gaussian>& gs) {
+    double e = 0.0;
+    for (size_t i = 0; i < gs.size(); ++i) e += (gs[i].mean - truth[i].mean).norm() / gs.size();
+    return e;
+  };
+  const std::vector<Mat3> wide(truth.size(), Mat3::Identity() * 0.04 * 0.04);  // sigma 4 cm
+  cfg.photometric_iters = 300;
+  std::vector<Gaussian> app = start, mov = start;
+  const RefineStats sa = refinePhotometric(&app, views, cfg, &wide);
+  cfg.photometric_params = "means";
+  const RefineStats sm = refinePhotometric(&mov, views, cfg, &wide);
+  std::printf("mean error %.4f m -> appearance %.4f, means %.4f (shift %.4f m, d2 %.2f); loss %.3g / %.3g\n",
+              meanError(start), meanError(app), meanError(mov), sm.mean_shift_m, sm.mean_d2,
+              sa.loss.back(), sm.loss.back());
+  EXPECT_DOUBLE_EQ(meanError(app), meanError(start));
+  EXPECT_LT(meanError(mov), 0.5 * meanError(start));
+  EXPECT_LT(sm.loss.back(), 0.5 * sa.loss.back());
+  EXPECT_GT(sm.mean_shift_m, 0.0);
+  // A tight gate (|z|^2 <= 0.05: 8.9 mm at sigma 4 cm): no mean leaves it, most stop at it.
+  MappingConfig gated = cfg;
+  gated.photometric_mean_gate = 0.05;
+  std::vector<Gaussian> held = start;
+  const RefineStats st = refinePhotometric(&held, views, gated, &wide);
+  for (size_t i = 0; i < held.size(); ++i)
+    EXPECT_LE((held[i].mean - start[i].mean).norm(), std::sqrt(0.05) * 0.04 + 1e-9) << i;
+  std::printf("gate 0.05: shift %.4f m, d2 %.3f, at gate %.2f\n", st.mean_shift_m, st.mean_d2,
+              st.at_gate);
+  EXPECT_GT(st.at_gate, 0.5);
+  EXPECT_LE(st.mean_d2, 0.05 + 1e-9);
+  // "all" also moves the shapes; the loss still drops.
+  cfg.photometric_params = "all";
+  std::vector<Gaussian> all = start;
+  const RefineStats sl = refinePhotometric(&all, views, cfg, &wide);
+  std::printf("all: mean error %.4f, loss %.3g\n", meanError(all), sl.loss.back());
+  EXPECT_LT(sl.loss.back(), 0.5 * sa.loss.back());
+  EXPECT_GT((all[0].scale - start[0].scale).norm(), 0.0);
+}
+
+TEST(PhotometricRefine, ScaledCameraMatchesAResizedImage) {
+  const PinholeRadtan base(80, 60, {60.0, 55.0, 39.5, 29.5}, {-0.28, 0.07, 2e-4, -3e-4});
+  const ScaledCamera cam(base, 0.5);
+  EXPECT_EQ(cam.width(), 40);
+  EXPECT_EQ(cam.height(), 30);
+  const Vec3 p(0.3, -0.2, 2.0);
+  Vec2 uv, uvb;
+  Mat23 J, Jb;
+  ASSERT_TRUE(cam.project(p, &uv, &J));
+  ASSERT_TRUE(base.project(p, &uvb, &Jb));
+  EXPECT_LT((uv - (0.5 * (uvb + Vec2(0.5, 0.5)) - Vec2(0.5, 0.5))).norm(), 1e-12);
+  // Jacobian against central differences; unproject inverts project.
+  for (int k = 0; k < 3; ++k) {
+    Vec2 a, b;
+    cam.project(p + 1e-6 * Vec3::Unit(k), &a);
+    cam.project(p - 1e-6 * Vec3::Unit(k), &b);
+    EXPECT_LT((J.col(k) - (a - b) / 2e-6).norm(), 1e-6);
+  }
+  Vec3 bearing;
+  ASSERT_TRUE(cam.unproject(uv, &bearing));
+  EXPECT_LT((bearing - p.normalized()).norm(), 1e-9);
+  EXPECT_EQ(cam.clone()->width(), 40);
+  EXPECT_THROW(ScaledCamera(base, 0.0), std::invalid_argument);
+}
+
+TEST(PhotometricRefine, BadConfigurationIsNamed) {
+  auto message = [](auto&& edit) {
+    MappingConfig c;
+    edit(&c);
+    try {
+      validateMappingConfig(c);
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_EQ(message([](MappingConfig*) {}), "");
+  EXPECT_EQ(message([](MappingConfig* c) { c->photometric_iters = -1; }),
+            "mapping.photometric_iters must be >= 0, got -1");
+  EXPECT_EQ(message([](MappingConfig* c) { c->photometric_image_scale = 2.0; }),
+            "mapping.photometric_image_scale must be in (0, 1], got 2");
+  EXPECT_EQ(message([](MappingConfig* c) { c->photometric_keyframes = 0; }),
+            "mapping.photometric_keyframes must be >= 1, got 0");
+  EXPECT_EQ(message([](MappingConfig* c) { c->photometric_lr_mean = 0.0; }),
+            "mapping.photometric_lr_mean must be > 0, got 0");
+  EXPECT_EQ(message([](MappingConfig* c) { c->photometric_mean_gate = -1.0; }),
+            "mapping.photometric_mean_gate must be >= 0 (0 = no bound), got -1");
+  EXPECT_EQ(message([](MappingConfig* c) { c->photometric_mean_prior = std::nan(""); }),
+            "mapping.photometric_mean_prior must be >= 0, got nan");
+  EXPECT_EQ(message([](MappingConfig* c) { c->photometric_params = "colour"; }),
+            "mapping.photometric_params: expected appearance, means or all, got 'colour'");
+  // refinePhotometric validates too, and checks the prior's size.
+  std::vector<Gaussian> gs(2);
+  MappingConfig c;
+  c.photometric_iters = 1;
+  const PinholeRadtan cam = smallPinhole();
+  const std::vector<RefineView> views = {RefineView{cv::Mat(60, 80, CV_8UC1, cv::Scalar(0)), &cam, SE3()}};
+  const std::vector<Mat3> one(1, Mat3::Identity());
+  EXPECT_THROW(refinePhotometric(&gs, views, c, &one), std::invalid_argument);
+  c.photometric_lr_colour = -1.0;
+  EXPECT_THROW(refinePhotometric(&gs, views, c), std::invalid_argument);
 }
 
 }  // namespace

@@ -156,9 +156,13 @@ struct Contribution {
   bool clamped;
 };
 
+// Screen-space gradients per Gaussian, geometry only: dL/du, dL/dv, dL/da, dL/db, dL/dc of the
+// centre and the conic [a b; b c].
+constexpr int kScreenGrads = 5;
+
 double lossTile(const std::vector<Splat>& splats, const std::vector<uint32_t>& list, int tx, int ty,
                 const MappingConfig& cfg, const cv::Mat& target, double norm, RenderResult* out,
-                double* d_c, double* d_o) {
+                double* d_c, double* d_o, double* d_screen) {
   const int t = cfg.tile_px;
   const int xe = std::min((tx + 1) * t, out->image.cols);
   const int ye = std::min((ty + 1) * t, out->image.rows);
@@ -200,12 +204,56 @@ double lossTile(const std::vector<Splat>& splats, const std::vector<uint32_t>& l
         const Contribution& q = contrib[k];
         const Splat& s = splats[q.id];
         d_c[s.index] += dL_dC * q.alpha * q.T;
-        if (!q.clamped) d_o[s.index] += dL_dC * q.T * (s.intensity - B) * q.gauss;
+        if (!q.clamped) {
+          const double dL_da = dL_dC * q.T * (s.intensity - B);  // d/d alpha
+          d_o[s.index] += dL_da * q.gauss;
+          if (d_screen) {
+            // alpha = o exp(power): d alpha / d power = alpha.
+            const double gp = dL_da * q.alpha;
+            const double dx = x - s.u, dy = y - s.v;
+            double* g = d_screen + kScreenGrads * static_cast<size_t>(s.index);
+            g[0] += gp * (s.a * dx + s.b * dy);  // d power / du (d dx / du = -1)
+            g[1] += gp * (s.b * dx + s.c * dy);
+            g[2] += gp * (-0.5 * dx * dx);
+            g[3] += gp * (-dx * dy);
+            g[4] += gp * (-0.5 * dy * dy);
+          }
+        }
         B = s.intensity * q.alpha + (1.0 - q.alpha) * B;
       }
     }
   }
   return loss;
+}
+
+// From one Gaussian's screen-space gradients (centre, conic) to its world mean and covariance.
+void backpropProjection(const Gaussian& g, const CameraModel& cam, const SE3& T_c_w,
+                        const Mat3& R_c_w, const MappingConfig& cfg, const double* d5,
+                        Vec3* d_mean, Mat3* d_cov) {
+  const Vec3 p_c = T_c_w * g.mean;
+  Vec2 uv;
+  Mat23 J;
+  cam.project(p_c, &uv, &J);
+  const Mat3 C = R_c_w * g.covariance() * R_c_w.transpose();
+  Mat2 cov2 = J * C * J.transpose();
+  cov2.diagonal().array() += cfg.dilation_px2;
+  const Mat2 Q = cov2.inverse();
+  // L depends on a = Q00, b = Q01 = Q10, c = Q11: as a symmetric-matrix gradient, b's is halved.
+  Mat2 gQ;
+  gQ << d5[2], 0.5 * d5[3], 0.5 * d5[3], d5[4];
+  const Mat2 gS2 = -Q * gQ * Q;  // dQ = -Q dSigma_2d Q
+  *d_cov = R_c_w.transpose() * (J.transpose() * gS2 * J) * R_c_w;
+  const Mat23 gJ = 2.0 * gS2 * J * C;  // dSigma_2d = dJ C J^T + J C dJ^T
+  Vec3 d_pc = J.transpose() * Vec2(d5[0], d5[1]);
+  const double h = 1e-4 * std::max(p_c.z(), 1e-3);
+  for (int k = 0; k < 3; ++k) {
+    Mat23 Jp, Jm;
+    Vec2 tmp;
+    cam.project(p_c + h * Vec3::Unit(k), &tmp, &Jp);
+    cam.project(p_c - h * Vec3::Unit(k), &tmp, &Jm);
+    d_pc(k) += (gJ.array() * (Jp - Jm).array()).sum() / (2.0 * h);
+  }
+  *d_mean = R_c_w.transpose() * d_pc;
 }
 
 }  // namespace
@@ -242,19 +290,39 @@ double SplatRenderer::lossAndGradients(const std::vector<Gaussian>& gaussians,
   const size_t n = gaussians.size();
   std::vector<std::vector<double>> dc(threads, std::vector<double>(n, 0.0));
   std::vector<std::vector<double>> dop(threads, std::vector<double>(n, 0.0));
+  std::vector<std::vector<double>> dscr(grads->geometry ? threads : 0,
+                                        std::vector<double>(kScreenGrads * n, 0.0));
   std::vector<double> loss(threads, 0.0);
   const double norm = 1.0 / (static_cast<double>(cam.width()) * cam.height());
   forTiles(b.tiles_x * b.tiles_y, threads, [&](int k, int i) {
     loss[k] += lossTile(b.splats, b.tiles[i], i % b.tiles_x, i / b.tiles_x, cfg_, target, norm,
-                        &out, dc[k].data(), dop[k].data());
+                        &out, dc[k].data(), dop[k].data(),
+                        grads->geometry ? dscr[k].data() : nullptr);
   });
-  for (int k = 1; k < threads; ++k)
+  for (int k = 1; k < threads; ++k) {
     for (size_t i = 0; i < n; ++i) {
       dc[0][i] += dc[k][i];
       dop[0][i] += dop[k][i];
     }
+    if (grads->geometry)
+      for (size_t i = 0; i < kScreenGrads * n; ++i) dscr[0][i] += dscr[k][i];
+  }
   grads->d_intensity = std::move(dc[0]);
   grads->d_opacity = std::move(dop[0]);
+  if (grads->geometry) {
+    grads->d_mean.assign(n, Vec3::Zero());
+    grads->d_cov.assign(n, Mat3::Zero());
+    const SE3 T_c_w = T_w_c.inverse();
+    const Mat3 R_c_w = T_c_w.rotation();
+    const std::vector<double>& d = dscr[0];
+    forTiles(static_cast<int>(b.splats.size()), threads, [&](int, int j) {
+      const uint32_t i = b.splats[j].index;
+      const double* d5 = d.data() + kScreenGrads * static_cast<size_t>(i);
+      if (d5[0] == 0.0 && d5[1] == 0.0 && d5[2] == 0.0 && d5[3] == 0.0 && d5[4] == 0.0) return;
+      backpropProjection(gaussians[i], cam, T_c_w, R_c_w, cfg_, d5, &grads->d_mean[i],
+                         &grads->d_cov[i]);
+    });
+  }
   if (rendered) *rendered = std::move(out);
   double total = 0.0;
   for (double l : loss) total += l;

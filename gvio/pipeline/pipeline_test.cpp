@@ -307,5 +307,71 @@ TEST(Pipeline, MappingBuildsAndWritesAGaussianMap) {
   fs::remove_all(out);
 }
 
+// gvio run with mapping.photometric_iters: the map is refined at the end against the kept
+// keyframe images with their estimated poses; their PSNR rises and lands in report.json.
+TEST(Pipeline, MapRefinementInRunRaisesKeyframePsnr) {
+  sim::SimOptions o;
+  o.seed = 5;
+  o.duration_s = 6.0;
+  const std::string ds = ensureSequence("room_clean_6s_seed5", o);
+  SystemConfig cfg = testConfig();
+  cfg.mapping.enabled = true;
+  cfg.mapping.stride_px = 8;
+  cfg.mapping.photometric_iters = 8;
+  cfg.mapping.photometric_params = "means";
+  cfg.mapping.photometric_keyframes = 4;
+  cfg.mapping.photometric_image_scale = 0.5;
+  cfg.pipeline.max_frames = 80;
+  const RunResult r = runOn(ds, cfg);
+  ASSERT_TRUE(r.mapper);
+  const MapRefinement& mr = r.mapper->refinement();
+  ASSERT_TRUE(mr.done);
+  EXPECT_GE(mr.keyframes_seen, 2);
+  EXPECT_LE(mr.keyframes_kept, 4);
+  EXPECT_EQ(mr.keyframes_seen, r.mapped_frames);
+  EXPECT_EQ(mr.stats.iterations, 8);
+  std::printf("run refinement: %d of %d keyframes, %zu Gaussians, PSNR %.2f -> %.2f dB, %.0f ms/step\n",
+              mr.keyframes_kept, mr.keyframes_seen, r.mapper->map().size(), mr.psnr_before_db,
+              mr.psnr_after_db, mr.stats.mean_iter_ms);
+  EXPECT_GT(mr.psnr_after_db, mr.psnr_before_db + 0.2);
+  EXPECT_GT(mr.stats.mean_shift_m, 0.0);
+  ConfigSchema schema;
+  bindSystemConfig(schema, &cfg);
+  const fs::path out = fs::temp_directory_path() / ("gvio_map_refine_" + std::to_string(::getpid()));
+  const RunOutputs w = writeRunOutputs(out.string(), r, schema, ds, "");
+  const nlohmann::json rep = nlohmann::json::parse(std::ifstream(w.report));
+  const nlohmann::json& j = rep.at("mapping").at("refinement");
+  EXPECT_EQ(j.at("params"), "means");
+  EXPECT_EQ(j.at("iterations"), 8);
+  EXPECT_DOUBLE_EQ(j.at("keyframe_psnr_after_db").get<double>(), mr.psnr_after_db);
+  EXPECT_EQ(j.at("image_size")[0], 376);
+  // map.ply holds the refined primitives.
+  const std::vector<Gaussian> ply = readGaussianPly(w.map);
+  const std::vector<Gaussian> refined = r.mapper->gaussians();
+  ASSERT_EQ(ply.size(), refined.size());
+  EXPECT_NEAR(ply[0].mean.x(), refined[0].mean.x(), 1e-6);
+  EXPECT_NE(runSummary(r, nullptr).find("keyframe PSNR"), std::string::npos);
+  fs::remove_all(out);
+}
+
+TEST(Pipeline, BadMappingConfigurationIsNamed) {
+  sim::SimOptions o;
+  o.seed = 5;
+  o.duration_s = 6.0;
+  const std::string ds = ensureSequence("room_clean_6s_seed5", o);
+  SystemConfig cfg = testConfig();
+  cfg.mapping.enabled = true;
+  cfg.mapping.photometric_image_scale = 1.5;
+  try {
+    runOn(ds, cfg);
+    ADD_FAILURE() << "no error";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_EQ(std::string(e.what()), "mapping.photometric_image_scale must be in (0, 1], got 1.5");
+  }
+  // An unknown parameter set is refused when the configuration is read.
+  SystemConfig c2;
+  EXPECT_THROW(loadSystemConfig(&c2, "", {"mapping.photometric_params=colours"}), std::exception);
+}
+
 }  // namespace
 }  // namespace gvio

@@ -101,8 +101,27 @@ RunOutputs writeRunOutputs(const std::string& out_dir, const RunResult& r,
     o.map = (fs::path(out_dir) / "map.ply").string();
     r.mapper->writePly(o.map);
     rep["mapping"] = {{"mapped_frames", r.mapped_frames},
-                      {"gaussians", r.mapper->map().gaussians().size()},
+                      {"gaussians", r.mapper->map().size()},
                       {"ply", o.map}};
+    const MapRefinement& mr = r.mapper->refinement();
+    if (mr.done) {
+      const RefineStats& st = mr.stats;
+      rep["mapping"]["refinement"] = {
+          {"params", r.mapper->config().photometric_params},
+          {"iterations", st.iterations},
+          {"keyframes_kept", mr.keyframes_kept},
+          {"keyframes_seen", mr.keyframes_seen},
+          {"image_size", {mr.image_width, mr.image_height}},
+          {"keyframe_psnr_before_db", mr.psnr_before_db},
+          {"keyframe_psnr_after_db", mr.psnr_after_db},
+          {"mean_iter_ms", st.mean_iter_ms},
+          {"total_ms", mr.total_ms},
+          {"loss_first", st.loss.empty() ? 0.0 : st.loss.front()},
+          {"loss_last", st.loss.empty() ? 0.0 : st.loss.back()},
+          {"mean_shift_m", st.mean_shift_m},
+          {"mean_d2", st.mean_d2},
+          {"at_gate", st.at_gate}};
+    }
   }
   o.report = (fs::path(out_dir) / "report.json").string();
   std::ofstream(o.report) << rep.dump(2) << "\n";
@@ -128,6 +147,21 @@ std::string runSummary(const RunResult& r, const AteResult* ate) {
                   alignmentName(ate->align).c_str(), ate->trans_m.rmse, ate->trans_m.mean,
                   ate->trans_m.max, ate->matched);
     s += buf;
+  }
+  if (r.mapper) {
+    std::snprintf(buf, sizeof(buf), "mapping: %d frames mapped, %zu Gaussians\n", r.mapped_frames,
+                  r.mapper->map().size());
+    s += buf;
+    const MapRefinement& mr = r.mapper->refinement();
+    if (mr.done) {
+      std::snprintf(buf, sizeof(buf),
+                    "map refinement (%s): %d steps on %d of %d keyframes (%dx%d), %.0f ms/step; "
+                    "keyframe PSNR %.2f -> %.2f dB\n",
+                    r.mapper->config().photometric_params.c_str(), mr.stats.iterations,
+                    mr.keyframes_kept, mr.keyframes_seen, mr.image_width, mr.image_height,
+                    mr.stats.mean_iter_ms, mr.psnr_before_db, mr.psnr_after_db);
+      s += buf;
+    }
   }
   s += "timing (ms per call):\n";
   for (const auto& [name, t] : r.timers.snapshot()) {

@@ -251,6 +251,19 @@ RunResult Runner::run(DatasetReader& reader, const std::atomic<bool>* stop) {
     backend_thread.join();
   }
   backend.finish();
+  // The photometric refinement runs once, at the end, on the kept keyframe images with their
+  // estimated poses (docs/mapping.md): during the run the map is still growing, and the fused
+  // voxel entries, not the refined primitives, are what later keyframes update.
+  if (result.mapper && cfg_.mapping.photometric_iters > 0) {
+    if (result.interrupted) {
+      spdlog::warn("interrupted: photometric map refinement skipped");
+    } else {
+      const MapRefinement& mr = result.mapper->refine();
+      if (mr.done)
+        spdlog::info("map refinement: {} steps on {} keyframes, keyframe PSNR {:.2f} -> {:.2f} dB",
+                     mr.stats.iterations, mr.keyframes_kept, mr.psnr_before_db, mr.psnr_after_db);
+    }
+  }
   result.frames_with_pose = result.trajectory.size();
   result.frontend = frontend.totalStats();
   result.timers.merge(frontend.timers());  // already named "frontend.*"
