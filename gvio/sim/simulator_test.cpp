@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
@@ -11,6 +12,7 @@
 #include "gvio/io/euroc_reader.hpp"
 #include "gvio/io/trajectory_io.hpp"
 #include "gvio/sim/imu_synth.hpp"
+#include "gvio/sim/trajectory.hpp"
 #include "gvio/sim/truth.hpp"
 
 namespace gvio::sim {
@@ -235,6 +237,99 @@ TEST(Simulate, RendersAlongARecordedEurocTrajectory) {
   EXPECT_EQ(gt.front().t, rec.front().t);
   EXPECT_LT((gt.front().T_w_b.translation() - rec.front().T_w_b.translation()).norm(), 0.01);
   fs::remove_all(o.out_dir);
+}
+
+// --imu-from: the recorded IMU rows are copied as they are (same clock as --trajectory), and
+// they agree with the IMU synthesized from the fitted trajectory up to the sensor's bias,
+// noise and vibration. A wrong time base, frame or gravity sign would not.
+std::vector<ImuSample> readImuCsv(const fs::path& p) {
+  std::ifstream in(p);
+  std::vector<ImuSample> out;
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    std::replace(line.begin(), line.end(), ',', ' ');
+    std::istringstream ss(line);
+    ImuSample s;
+    ss >> s.t >> s.gyro.x() >> s.gyro.y() >> s.gyro.z() >> s.accel.x() >> s.accel.y() >>
+        s.accel.z();
+    out.push_back(s);
+  }
+  return out;
+}
+
+TEST(Simulate, RealImuFromARecordedDatasetIsCopiedAndAgreesWithTheTrajectory) {
+  const std::string dataset = std::string(GVIO_SHARED_DIR) + "/fixtures/euroc/V1_01_static95";
+  const std::string gt_file = std::string(GVIO_SHARED_DIR) + "/fixtures/euroc-gt/V1_01_easy.txt";
+  const std::vector<ImuSample> real = readImuCsv(fs::path(dataset) / "mav0/imu0/data.csv");
+  ASSERT_GT(real.size(), 20000u);
+
+  SimOptions o;
+  o.out_dir = tmpDir("imu_from").string();
+  o.trajectory_file = gt_file;
+  o.imu_from = dataset;
+  o.duration_s = 0.3;
+  o.supersample = 1;
+  simulate(o);
+  const fs::path mav0 = fs::path(o.out_dir) / "mav0";
+  const std::vector<ImuSample> copied = readImuCsv(mav0 / "imu0/data.csv");
+  ASSERT_FALSE(copied.empty());
+  auto first = std::find_if(real.begin(), real.end(),
+                            [&](const ImuSample& s) { return s.t == copied.front().t; });
+  ASSERT_NE(first, real.end());
+  ASSERT_LE(copied.size(), size_t(real.end() - first));
+  EXPECT_NEAR(copied.size(), 0.3 * 200, 2);
+  for (size_t i = 0; i < copied.size(); ++i) {
+    const ImuSample& a = copied[i];
+    const ImuSample& b = *(first + i);
+    ASSERT_EQ(a.t, b.t);
+    ASSERT_NEAR((a.gyro - b.gyro).norm(), 0.0, 1e-12);
+    ASSERT_NEAR((a.accel - b.accel).norm(), 0.0, 1e-12);
+  }
+  for (const GroundTruthState& g :
+       readEurocGroundTruth((mav0 / "state_groundtruth_estimate0/data.csv").string())) {
+    EXPECT_EQ(g.b_g, Vec3::Zero());  // unknown for real data: written as 0
+    EXPECT_EQ(g.b_a, Vec3::Zero());
+  }
+  EXPECT_NE(slurp(fs::path(o.out_dir) / "README.md").find("real, from"), std::string::npos);
+  fs::remove_all(o.out_dir);
+
+  // Agreement over 5-11 s of V1_01 (take-off and flight), sample by sample at the real
+  // stamps, both sensors averaged over 0.25 s (the rotors' vibration is far above the
+  // trajectory's bandwidth) after removing the mean difference (the biases).
+  const SplineTrajectory traj = fitTrajectory(readTrajectory(gt_file), 12.0);
+  auto residuals = [&](double shift_s, double* gyro_rms, double* accel_rms) {
+    std::vector<Vec3> dg, da;
+    for (const ImuSample& s : real) {
+      const double t = nsToSec(s.t - traj.origin());
+      if (t < 5.0 || t > 11.0) continue;
+      const ImuSample ideal = idealImu(traj, s.t + secToNs(shift_s));
+      dg.push_back(s.gyro - ideal.gyro);
+      da.push_back(s.accel - ideal.accel);
+    }
+    auto rms = [](const std::vector<Vec3>& d) {
+      Vec3 mean = Vec3::Zero();
+      for (const Vec3& v : d) mean += v / d.size();
+      double sum = 0;
+      int n = 0;
+      for (size_t i = 0; i + 50 <= d.size(); i += 50, ++n) {
+        Vec3 m = Vec3::Zero();
+        for (size_t j = i; j < i + 50; ++j) m += (d[j] - mean) / 50.0;
+        sum += m.squaredNorm();
+      }
+      return std::sqrt(sum / n);
+    };
+    *gyro_rms = rms(dg);
+    *accel_rms = rms(da);
+  };
+  double g0, a0, g1, a1;
+  residuals(0.0, &g0, &a0);
+  residuals(0.05, &g1, &a1);
+  std::printf("real vs synthesized IMU, V1_01 5-11 s, 0.25 s means: gyro rms %.4f rad/s, accel "
+              "rms %.3f m/s^2; with the clock off by 0.05 s: %.4f, %.3f\n", g0, a0, g1, a1);
+  EXPECT_LT(g0, 0.02);
+  EXPECT_LT(a0, 0.2);
+  EXPECT_GT(g1, 3 * g0);  // the comparison can tell a wrong clock (0.0085 vs 0.037 measured)
 }
 
 TEST(Simulate, RejectsBadInputWithAClearMessage) {
