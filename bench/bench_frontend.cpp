@@ -120,6 +120,19 @@ void BM_FrontendKltBudget(benchmark::State& s) {
   runFrontend(s, cfg);
 }
 
+// Sweep of the KLT window side and iteration cap (args: win_px, max_iters, eps*1000,
+// fb_max_px*100, pyr_levels, retry_win_px).
+void BM_FrontendKltWin(benchmark::State& s) {
+  FrontendConfig cfg = kltConfig();
+  cfg.klt.win_px = static_cast<int>(s.range(0));
+  cfg.klt.max_iters = static_cast<int>(s.range(1));
+  cfg.klt.eps = s.range(2) / 1000.0;
+  cfg.klt.fb_max_px = s.range(3) / 100.0;
+  cfg.klt.pyr_levels = static_cast<int>(s.range(4));
+  cfg.klt.retry_win_px = static_cast<int>(s.range(5));
+  runFrontend(s, cfg);
+}
+
 void BM_Pyramid(benchmark::State& state) {
   cv::setNumThreads(1);
   for (auto _ : state) benchmark::DoNotOptimize(buildPyramid(frames()[0].left, KltConfig{}));
@@ -148,6 +161,16 @@ BENCHMARK(BM_FrontendKlt300)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_FrontendKltBudget)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_FrontendDense)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_FrontendDenseFast)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_FrontendKltWin)
+    ->Args({21, 30, 10, 50, 3, 0})
+    ->Args({15, 10, 30, 50, 3, 0})
+    ->Args({11, 10, 30, 50, 3, 0})
+    ->Args({9, 10, 30, 50, 3, 0})
+    ->Args({11, 10, 30, 50, 3, 21})
+    ->Args({11, 10, 30, 50, 3, 15})
+    ->Args({9, 10, 30, 50, 3, 21})
+    ->Args({9, 10, 30, 50, 3, 15})
+    ->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Pyramid)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_DetectEmpty)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_KltTrack)->Unit(benchmark::kMillisecond);

@@ -27,10 +27,11 @@ frontend:
     prune_tracked: true  # drop tracked features beyond the cell budget or within the mask radius of longer tracks
     prune_cell_slack: 1  # tracked features may exceed max_per_cell by this much before pruning
   klt:
-    win_px: 21  # KLT window side (px)
+    win_px: 9  # KLT window side (px)
+    retry_win_px: 21  # points lost with win_px are tracked again with this wider window (0 = off)
     pyr_levels: 3  # KLT pyramid levels above the base image
-    max_iters: 30  # KLT iterations per level
-    eps: 0.01  # KLT convergence threshold (px)
+    max_iters: 10  # KLT iterations per level
+    eps: 0.03  # KLT convergence threshold (px)
     fb_max_px: 0.5  # forward-backward error limit (px)
     min_eig: 0.0001  # KLT minimum eigenvalue of the window's gradient matrix
     normalize_brightness: false  # scale each image to a fixed mean/std before KLT (global gain/offset invariance)
@@ -46,6 +47,7 @@ frontend:
     rematch_lost_right: true  # also stereo-match features whose right track was lost
     max_rematch_tries: 3  # a feature whose stereo match failed this many frames in a row is not retried
     klt_pyr_levels: 3  # pyramid levels of the KLT stereo matcher (large disparities need more)
+    klt_win_px: 21  # KLT stereo matcher window side (px; 0 = frontend.klt.win_px)
     klt_init_depth_m: 4.0  # KLT stereo initial guess: left ray at this depth projected right (0 = same pixel)
   temporal:
     tracker: "klt"  # temporal tracker on both streams: klt, dense (DIS flow) or searaft (T-RAFT) (klt|dense|searaft)

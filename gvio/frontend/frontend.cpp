@@ -97,10 +97,15 @@ FrameObservations Frontend::process(const StereoFrame& frame, const std::optiona
     ScopedTimer t(&timers_, "frontend.pyramid");
     // Enough levels for the temporal tracker and for a KLT stereo matcher (the levels above
     // cfg.klt.pyr_levels are tiny, and unused by the temporal tracker).
-    const int levels = std::max(cfg_.klt.pyr_levels,
-                                matcher_->name() == "klt" ? cfg_.stereo.klt_pyr_levels : 0);
-    pyr_l_ = buildPyramid(frame.left, cfg_.klt, levels);
-    pyr_r_ = buildPyramid(frame.right, cfg_.klt, levels);
+    const bool klt_stereo = matcher_->name() == "klt";
+    const int levels =
+        std::max(cfg_.klt.pyr_levels, klt_stereo ? cfg_.stereo.klt_pyr_levels : 0);
+    // The pyramid's border must cover the largest window that tracks in it (else OpenCV
+    // rebuilds the pyramid inside every call).
+    const int win = std::max({cfg_.klt.win_px, cfg_.klt.retry_win_px,
+                              klt_stereo ? cfg_.stereo.klt_win_px : 0});
+    pyr_l_ = buildPyramid(frame.left, cfg_.klt, levels, win);
+    pyr_r_ = buildPyramid(frame.right, cfg_.klt, levels, win);
     // Pyramids count toward the temporal stage (they serve it first) in the per-frame stats.
     st.temporal_ms += t.stop();
   }

@@ -23,6 +23,8 @@ void bindFrontendConfig(ConfigSchema& s, FrontendConfig* c, const std::string& p
 
   KltConfig& k = c->klt;
   s.add(p + "klt.win_px", &k.win_px, "KLT window side (px)");
+  s.add(p + "klt.retry_win_px", &k.retry_win_px,
+        "points lost with win_px are tracked again with this wider window (0 = off)");
   s.add(p + "klt.pyr_levels", &k.pyr_levels, "KLT pyramid levels above the base image");
   s.add(p + "klt.max_iters", &k.max_iters, "KLT iterations per level");
   s.add(p + "klt.eps", &k.eps, "KLT convergence threshold (px)");
@@ -51,6 +53,8 @@ void bindFrontendConfig(ConfigSchema& s, FrontendConfig* c, const std::string& p
         "a feature whose stereo match failed this many frames in a row is not retried");
   s.add(p + "stereo.klt_pyr_levels", &st.klt_pyr_levels,
         "pyramid levels of the KLT stereo matcher (large disparities need more)");
+  s.add(p + "stereo.klt_win_px", &st.klt_win_px,
+        "KLT stereo matcher window side (px; 0 = frontend.klt.win_px)");
   s.add(p + "stereo.klt_init_depth_m", &st.klt_init_depth_m,
         "KLT stereo initial guess: left ray at this depth projected right (0 = same pixel)");
 

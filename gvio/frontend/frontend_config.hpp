@@ -27,10 +27,18 @@ struct DetectorConfig {
 
 // Pyramidal Lucas-Kanade (paper eq. 1) for temporal tracking and for the S-KLT stereo matcher.
 struct KltConfig {
-  int win_px = 21;            // square window side
+  // Square window side. 9 px with at most 10 iterations and a 0.03 px stop, plus the
+  // retry_win_px cascade, costs less than half of one 21 px / 30 / 0.01 pass and keeps more
+  // tracks on real EuRoC frames (docs/frontend.md, "Speed"). The KLT stereo matcher has its
+  // own window (stereo.klt_win_px).
+  int win_px = 9;
   int pyr_levels = 3;         // pyramid levels above the base image
-  int max_iters = 30;
-  double eps = 0.01;          // iteration stops below this update (px)
+  int max_iters = 10;
+  double eps = 0.03;          // iteration stops below this update (px)
+  // Cascade: points the win_px window loses are tracked again with this wider window (0 or
+  // <= win_px: off). The small window is fast and accurate where texture suffices; the
+  // wide one rescues low-texture and fast-moving points (docs/frontend.md, "Speed").
+  int retry_win_px = 21;
   double fb_max_px = 0.5;     // forward-backward error above which a track is dropped
   double min_eig = 1e-4;      // OpenCV's minimum eigenvalue threshold (textureless windows)
   // LK assumes brightness constancy: scale each image to a fixed mean and standard deviation
@@ -60,6 +68,10 @@ struct StereoConfig {
   // Pyramid levels of the KLT stereo matcher: stereo disparities of near points (50-150 px
   // on EuRoC at 0.3-1 m) exceed the temporal tracker's capture range.
   int klt_pyr_levels = 3;
+  // Window side of the KLT stereo matcher (0 = frontend.klt.win_px). Left and right views
+  // differ more than consecutive frames (viewpoint, exposure): on the real EuRoC fixture a
+  // 21 px window accepts 54% of the new matches, a 9 px one 44% (docs/frontend.md).
+  int klt_win_px = 21;
 };
 
 struct TemporalConfig {

@@ -9,7 +9,7 @@
 
 namespace gvio {
 
-Pyramid buildPyramid(const cv::Mat& img, const KltConfig& cfg, int levels) {
+Pyramid buildPyramid(const cv::Mat& img, const KltConfig& cfg, int levels, int win_px) {
   if (img.empty() || img.type() != CV_8UC1)
     throw std::invalid_argument("buildPyramid: expected a non-empty CV_8UC1 image");
   Pyramid pyr;
@@ -21,11 +21,55 @@ Pyramid buildPyramid(const cv::Mat& img, const KltConfig& cfg, int levels) {
     const double a = 48.0 / std::max(stddev[0], 1.0);
     img.convertTo(src, CV_8UC1, a, 128.0 - a * mean[0]);
   }
-  cv::buildOpticalFlowPyramid(src, pyr, cv::Size(cfg.win_px, cfg.win_px),
+  const int win = win_px > 0 ? win_px : std::max(cfg.win_px, cfg.retry_win_px);
+  cv::buildOpticalFlowPyramid(src, pyr, cv::Size(win, win),
                               levels < 0 ? cfg.pyr_levels : levels,
                               /*withDerivatives=*/true);
   return pyr;
 }
+
+namespace {
+
+// One forward + backward pass with a `win` x `win` window over the points `idx` of pts.
+void trackPass(const Pyramid& from, const Pyramid& to, const std::vector<cv::Point2f>& pts,
+               const std::vector<cv::Point2f>* init, const std::vector<size_t>& idx, int win_px,
+               const KltConfig& cfg, double border, int L, KltResult* r) {
+  const size_t n = idx.size();
+  if (n == 0) return;
+  std::vector<cv::Point2f> p0(n), p1(n);
+  for (size_t k = 0; k < n; ++k) {
+    p0[k] = pts[idx[k]];
+    p1[k] = init ? (*init)[idx[k]] : pts[idx[k]];
+  }
+  const cv::Size win(win_px, win_px);
+  const cv::TermCriteria term(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, cfg.max_iters,
+                              cfg.eps);
+  std::vector<uint8_t> st_fw, st_bw;
+  std::vector<float> err;
+  cv::calcOpticalFlowPyrLK(from, to, p0, p1, st_fw, err, win, L, term,
+                           init ? cv::OPTFLOW_USE_INITIAL_FLOW : 0, cfg.min_eig);
+  // Backward pass from the result, starting at the original points: they are the answer
+  // when the track is right, so one pyramid level above the base suffices (a wrong track
+  // does not come back within fb_max_px either way) and costs half of a full pass.
+  std::vector<cv::Point2f> back = p0;
+  cv::calcOpticalFlowPyrLK(to, from, p1, back, st_bw, err, win, std::min(1, L), term,
+                           cv::OPTFLOW_USE_INITIAL_FLOW, cfg.min_eig);
+  const cv::Mat& base = to[0];
+  const double w = base.cols, h = base.rows;
+  for (size_t k = 0; k < n; ++k) {
+    const size_t i = idx[k];
+    r->pts[i] = p1[k];
+    if (!st_fw[k] || !st_bw[k]) continue;
+    const cv::Point2f d = back[k] - p0[k];
+    r->fb_err[i] = std::sqrt(d.x * d.x + d.y * d.y);
+    const cv::Point2f& p = p1[k];
+    const bool inside = p.x >= border && p.y >= border && p.x <= w - 1 - border &&
+                        p.y <= h - 1 - border;
+    r->ok[i] = inside && r->fb_err[i] <= cfg.fb_max_px;
+  }
+}
+
+}  // namespace
 
 KltResult trackKlt(const Pyramid& from, const Pyramid& to, const std::vector<cv::Point2f>& pts,
                    const std::vector<cv::Point2f>* init, const KltConfig& cfg, double border,
@@ -35,36 +79,19 @@ KltResult trackKlt(const Pyramid& from, const Pyramid& to, const std::vector<cv:
   const size_t n = pts.size();
   r.ok.assign(n, 0);
   r.fb_err.assign(n, std::numeric_limits<float>::infinity());
+  r.pts = init ? *init : pts;
   if (n == 0) return r;
   if (from.empty() || to.empty()) throw std::invalid_argument("trackKlt: empty pyramid");
-  const cv::Size win(cfg.win_px, cfg.win_px);
-  const cv::TermCriteria term(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, cfg.max_iters,
-                              cfg.eps);
-  int flags = 0;
-  if (init) {
-    if (init->size() != n) throw std::invalid_argument("trackKlt: init size mismatch");
-    r.pts = *init;
-    flags = cv::OPTFLOW_USE_INITIAL_FLOW;
-  }
-  std::vector<uint8_t> st_fw, st_bw;
-  std::vector<float> err;
-  cv::calcOpticalFlowPyrLK(from, to, pts, r.pts, st_fw, err, win, L, term, flags, cfg.min_eig);
-  // Backward pass from the result, starting at the original points: they are the answer
-  // when the track is right, so one pyramid level above the base suffices (a wrong track
-  // does not come back within fb_max_px either way) and costs half of a full pass.
-  std::vector<cv::Point2f> back = pts;
-  cv::calcOpticalFlowPyrLK(to, from, r.pts, back, st_bw, err, win, std::min(1, L),
-                           term, cv::OPTFLOW_USE_INITIAL_FLOW, cfg.min_eig);
-  const cv::Mat& base = to[0];
-  const double w = base.cols, h = base.rows;
-  for (size_t i = 0; i < n; ++i) {
-    if (!st_fw[i] || !st_bw[i]) continue;
-    const cv::Point2f d = back[i] - pts[i];
-    r.fb_err[i] = std::sqrt(d.x * d.x + d.y * d.y);
-    const cv::Point2f& p = r.pts[i];
-    const bool inside = p.x >= border && p.y >= border && p.x <= w - 1 - border &&
-                        p.y <= h - 1 - border;
-    r.ok[i] = inside && r.fb_err[i] <= cfg.fb_max_px;
+  if (init && init->size() != n) throw std::invalid_argument("trackKlt: init size mismatch");
+  std::vector<size_t> idx(n);
+  for (size_t i = 0; i < n; ++i) idx[i] = i;
+  trackPass(from, to, pts, init, idx, cfg.win_px, cfg, border, L, &r);
+  if (cfg.retry_win_px > cfg.win_px) {
+    // Cascade: the points the small window lost get a second chance with the wide one.
+    std::vector<size_t> lost;
+    for (size_t i = 0; i < n; ++i)
+      if (!r.ok[i]) lost.push_back(i);
+    trackPass(from, to, pts, init, lost, cfg.retry_win_px, cfg, border, L, &r);
   }
   return r;
 }

@@ -12,9 +12,11 @@ namespace gvio {
 
 // An image pyramid with derivatives as cv::buildOpticalFlowPyramid makes it; reused across
 // the temporal tracker (as "current" then "previous") and the KLT stereo matcher.
-// `levels` < 0: cfg.pyr_levels.
+// `levels` < 0: cfg.pyr_levels; `win_px` <= 0: cfg.win_px (the border is padded for the
+// largest window that will track in the pyramid).
 using Pyramid = std::vector<cv::Mat>;
-Pyramid buildPyramid(const cv::Mat& img, const KltConfig& cfg, int levels = -1);
+Pyramid buildPyramid(const cv::Mat& img, const KltConfig& cfg, int levels = -1,
+                     int win_px = 0);
 
 struct KltResult {
   std::vector<cv::Point2f> pts;  // tracked positions in the target image

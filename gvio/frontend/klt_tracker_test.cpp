@@ -57,7 +57,8 @@ TEST(TrackKlt, BlurredAndDarkenedStillTrack) {
   const Warped w = warp(frames[0].left, 1.0, 1.0, {5.2, 3.1});
   cv::Mat a_blur, b_blur, b_dark;
   cv::GaussianBlur(frames[0].left, a_blur, cv::Size(0, 0), 2.0);
-  Warped wb = w;
+  // Each case gets its own target buffer (a copied Warped shares w.img's pixels).
+  Warped wb{cv::Mat(), w.A};
   cv::GaussianBlur(w.img, wb.img, cv::Size(0, 0), 2.0);
   double med, frac;
   trackWarp(a_blur, wb, KltConfig{}, &med, &frac);
@@ -67,7 +68,7 @@ TEST(TrackKlt, BlurredAndDarkenedStillTrack) {
   // Low light: both images at 30% brightness (gain and quantization loss).
   cv::Mat a_dark;
   frames[0].left.convertTo(a_dark, CV_8UC1, 0.3);
-  Warped wd = w;
+  Warped wd{cv::Mat(), w.A};
   w.img.convertTo(wd.img, CV_8UC1, 0.3);
   trackWarp(a_dark, wd, KltConfig{}, &med, &frac);
   std::printf("darkened: median error %.3f px, tracked %.1f%%\n", med, 100 * frac);
@@ -75,6 +76,7 @@ TEST(TrackKlt, BlurredAndDarkenedStillTrack) {
   EXPECT_GT(frac, 0.6);
   // A brightness change between the frames (gain 0.6, offset +20): plain LK has no gain
   // term and loses most tracks; brightness normalization restores them.
+  wd.img = cv::Mat();
   w.img.convertTo(wd.img, CV_8UC1, 0.6, 20);
   KltConfig normalized;
   normalized.normalize_brightness = true;
@@ -86,6 +88,28 @@ TEST(TrackKlt, BlurredAndDarkenedStillTrack) {
   EXPECT_LT(med, 0.3);
   EXPECT_GT(frac, 0.6);
   EXPECT_LT(frac_plain, frac - 0.3);
+}
+
+TEST(TrackKlt, WideWindowRetryRescuesWhatTheSmallWindowLoses) {
+  const auto frames = test::inflightFrames();
+  // A large, rotating, blurred motion: hard for a 9 px window.
+  Warped w = warp(frames[0].left, 4.0, 1.03, {23.0, -17.0});
+  cv::GaussianBlur(w.img, w.img, cv::Size(0, 0), 1.2);
+  KltConfig small;
+  small.retry_win_px = 0;
+  KltConfig cascade;  // defaults: 9 px, retried with 21 px
+  ASSERT_GT(cascade.retry_win_px, cascade.win_px);
+  KltConfig wide = small;
+  wide.win_px = cascade.retry_win_px;
+  double med_s, frac_s, med_c, frac_c, med_w, frac_w;
+  trackWarp(frames[0].left, w, small, &med_s, &frac_s);
+  trackWarp(frames[0].left, w, cascade, &med_c, &frac_c);
+  trackWarp(frames[0].left, w, wide, &med_w, &frac_w);
+  std::printf("9 px: %.1f%% (median %.3f px); 9 px + 21 px retry: %.1f%% (%.3f px); 21 px: %.1f%% "
+              "(%.3f px)\n", 100 * frac_s, med_s, 100 * frac_c, med_c, 100 * frac_w, med_w);
+  EXPECT_GT(frac_c, frac_s + 0.05);  // the retry rescues points
+  EXPECT_GE(frac_c, frac_w - 0.01);  // and keeps at least what the wide window alone keeps
+  EXPECT_LT(med_c, 0.3);
 }
 
 TEST(TrackKlt, ForwardBackwardCheckDropsOccludedPoints) {

@@ -60,9 +60,12 @@ std::unique_ptr<StereoMatcher> makeStereoMatcher(const std::string& name,
                                                  const FrontendConfig& cfg,
                                                  const StereoCalibration& calib,
                                                  const LearnedMatcherFactory& learned) {
-  if (name == "klt")
-    return std::make_unique<KltStereoMatcher>(cfg.klt, calib, cfg.stereo.klt_init_depth_m,
+  if (name == "klt") {
+    KltConfig k = cfg.klt;
+    if (cfg.stereo.klt_win_px > 0) k.win_px = cfg.stereo.klt_win_px;
+    return std::make_unique<KltStereoMatcher>(k, calib, cfg.stereo.klt_init_depth_m,
                                               cfg.stereo.klt_pyr_levels);
+  }
   if (name == "dense") return std::make_unique<DenseStereoMatcher>(cfg.dense);
   if (name == "searaft") {
     std::unique_ptr<StereoMatcher> m = learned ? learned(cfg, calib) : nullptr;
