@@ -165,7 +165,8 @@ mapping:
   photometric_params: "appearance"  # photometric refinement fits: appearance (intensities, opacities), means (+ means under their covariance prior), all (+ scales, rotations) (appearance|means|all)
   photometric_lr_colour: 0.02  # photometric refinement: Adam step size of the intensities
   photometric_lr_opacity: 0.05  # photometric refinement: Adam step size of the opacity logits
-  photometric_lr_mean: 0.05  # photometric refinement: Adam step of the means, in standard deviations of their prior
+  photometric_mean_space: "metric"  # photometric refinement: means stepped in metres, or as offsets whitened by their propagated covariance (metric|whitened)
+  photometric_lr_mean: 0.001  # photometric refinement: Adam step of the means (metric: m; whitened: standard deviations)
   photometric_lr_scale: 0.005  # photometric refinement: Adam step size of the log scales
   photometric_lr_rotation: 0.002  # photometric refinement: Adam step size of the rotation increments (rad)
   photometric_mean_prior: 0.01  # photometric refinement: weight lambda of the Mahalanobis prior on the means (sigma_I^2)

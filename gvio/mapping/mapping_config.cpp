@@ -54,8 +54,11 @@ void bindMappingConfig(ConfigSchema& s, MappingConfig* c, const std::string& pre
         "photometric refinement: Adam step size of the intensities");
   s.add(p + "photometric_lr_opacity", &c->photometric_lr_opacity,
         "photometric refinement: Adam step size of the opacity logits");
+  s.addChoice(p + "photometric_mean_space", &c->photometric_mean_space, {"metric", "whitened"},
+              "photometric refinement: means stepped in metres, or as offsets whitened by their "
+              "propagated covariance");
   s.add(p + "photometric_lr_mean", &c->photometric_lr_mean,
-        "photometric refinement: Adam step of the means, in standard deviations of their prior");
+        "photometric refinement: Adam step of the means (metric: m; whitened: standard deviations)");
   s.add(p + "photometric_lr_scale", &c->photometric_lr_scale,
         "photometric refinement: Adam step size of the log scales");
   s.add(p + "photometric_lr_rotation", &c->photometric_lr_rotation,
@@ -90,6 +93,9 @@ void validateMappingConfig(const MappingConfig& c) {
       c.photometric_params != "all")
     throw std::invalid_argument("mapping.photometric_params: expected appearance, means or all, got '" +
                                 c.photometric_params + "'");
+  if (c.photometric_mean_space != "whitened" && c.photometric_mean_space != "metric")
+    throw std::invalid_argument("mapping.photometric_mean_space: expected whitened or metric, got '" +
+                                c.photometric_mean_space + "'");
   require(c.photometric_lr_colour > 0.0, "photometric_lr_colour", "> 0", c.photometric_lr_colour);
   require(c.photometric_lr_opacity > 0.0, "photometric_lr_opacity", "> 0",
           c.photometric_lr_opacity);

@@ -68,9 +68,13 @@ struct MappingConfig {
   std::string photometric_params = "appearance";
   double photometric_lr_colour = 0.02;   // Adam step on the gray intensity in [0,1]
   double photometric_lr_opacity = 0.05;  // Adam step on logit(opacity)
-  // Means move in the whitened offset z = L^-1 (mean - mean_0), Sigma_0 = L L^T its propagated
-  // covariance: a step of lr is lr standard deviations, so uncertain directions move more.
-  double photometric_lr_mean = 0.05;
+  // How the means are stepped. metric: Adam on the mean itself, lr_mean in metres; whitened:
+  // Adam on z = L^-1 (mean - mean_0), Sigma_0 = L L^T the propagated covariance, lr_mean in
+  // standard deviations (uncertain directions move more). Both under the prior and gate below.
+  // Measured (docs/mapping.md): whitened steps random-walk the weakly observed means along their
+  // rays (7 cm mean shift, -1.1 dB PSNRcov); metric 1 mm steps gain on every score.
+  std::string photometric_mean_space = "metric";
+  double photometric_lr_mean = 0.001;
   double photometric_lr_scale = 0.005;     // Adam step on log(scale)
   double photometric_lr_rotation = 0.002;  // Adam step on the rotation increment (rad)
   // Prior: per step, loss = MSE + lambda / N_px * sum |z|^2 -- the negative log posterior with a

@@ -57,6 +57,7 @@ RefineStats refinePhotometric(std::vector<Gaussian>* gaussians,
     throw std::invalid_argument("refinePhotometric: one prior covariance per Gaussian expected");
   const bool means = cfg.photometric_params != "appearance";
   const bool shape = cfg.photometric_params == "all";
+  const bool metric = cfg.photometric_mean_space == "metric";
   std::vector<double> c(n), x(n);
   for (size_t i = 0; i < n; ++i) {
     const Gaussian& g = (*gaussians)[i];
@@ -96,9 +97,19 @@ RefineStats refinePhotometric(std::vector<Gaussian>* gaussians,
       g.f_dc = {dc, dc, dc};
       g.opacity = sigmoid(x[i]);
       if (means && !ms.L[i].isZero()) {
-        // dL/dz = L^T dL/dmean + 2 lambda / N_px z.
-        const Vec3 gz = ms.L[i].transpose() * grads.d_mean[i] + 2.0 * prior_w * ms.z[i];
-        for (int k = 0; k < 3; ++k) adam_z.step(3 * i + k, gz(k), it, &ms.z[i](k));
+        if (metric) {
+          // Adam on the mean (m); the prior's gradient is 2 lambda / N_px Sigma_0^-1 (mean -
+          // mean_0) = 2 lambda / N_px L^-T z.
+          const auto Lt = ms.L[i].transpose().triangularView<Eigen::Upper>();
+          const Vec3 gm = grads.d_mean[i] + 2.0 * prior_w * Vec3(Lt.solve(ms.z[i]));
+          Vec3 d = g.mean - ms.mean0[i];
+          for (int k = 0; k < 3; ++k) adam_z.step(3 * i + k, gm(k), it, &d(k));
+          ms.z[i] = ms.L[i].triangularView<Eigen::Lower>().solve(d);
+        } else {
+          // dL/dz = L^T dL/dmean + 2 lambda / N_px z.
+          const Vec3 gz = ms.L[i].transpose() * grads.d_mean[i] + 2.0 * prior_w * ms.z[i];
+          for (int k = 0; k < 3; ++k) adam_z.step(3 * i + k, gz(k), it, &ms.z[i](k));
+        }
         const double d2 = ms.z[i].squaredNorm();
         if (gate > 0.0 && d2 > gate) ms.z[i] *= std::sqrt(gate / d2);
         g.mean = ms.mean0[i] + ms.L[i] * ms.z[i];

@@ -230,6 +230,8 @@ TEST(PhotometricRefine, MeansMoveBackWithinTheirPriorAndTheGateHolds) {
   std::vector<Gaussian> app = start, mov = start;
   const RefineStats sa = refinePhotometric(&app, views, cfg, &wide);
   cfg.photometric_params = "means";
+  cfg.photometric_mean_space = "whitened";
+  cfg.photometric_lr_mean = 0.05;  // sigma = 2 mm per step
   const RefineStats sm = refinePhotometric(&mov, views, cfg, &wide);
   std::printf("mean error %.4f m -> appearance %.4f, means %.4f (shift %.4f m, d2 %.2f); loss %.3g / %.3g\n",
               meanError(start), meanError(app), meanError(mov), sm.mean_shift_m, sm.mean_d2,
@@ -238,6 +240,14 @@ TEST(PhotometricRefine, MeansMoveBackWithinTheirPriorAndTheGateHolds) {
   EXPECT_LT(meanError(mov), 0.5 * meanError(start));
   EXPECT_LT(sm.loss.back(), 0.5 * sa.loss.back());
   EXPECT_GT(sm.mean_shift_m, 0.0);
+  // Stepped in metres (2 mm per step: the same here, the prior being isotropic): also moves back.
+  MappingConfig metric = cfg;
+  metric.photometric_mean_space = "metric";
+  metric.photometric_lr_mean = 0.002;
+  std::vector<Gaussian> met = start;
+  const RefineStats sme = refinePhotometric(&met, views, metric, &wide);
+  std::printf("metric steps: mean error %.4f m, loss %.3g\n", meanError(met), sme.loss.back());
+  EXPECT_LT(meanError(met), 0.5 * meanError(start));
   // A tight gate (|z|^2 <= 0.05: 8.9 mm at sigma 4 cm): no mean leaves it, most stop at it.
   MappingConfig gated = cfg;
   gated.photometric_mean_gate = 0.05;
@@ -249,6 +259,12 @@ TEST(PhotometricRefine, MeansMoveBackWithinTheirPriorAndTheGateHolds) {
               st.at_gate);
   EXPECT_GT(st.at_gate, 0.5);
   EXPECT_LE(st.mean_d2, 0.05 + 1e-9);
+  gated.photometric_mean_space = "metric";
+  held = start;
+  const RefineStats stm = refinePhotometric(&held, views, gated, &wide);
+  for (size_t i = 0; i < held.size(); ++i)
+    EXPECT_LE((held[i].mean - start[i].mean).norm(), std::sqrt(0.05) * 0.04 + 1e-9) << i;
+  EXPECT_GT(stm.at_gate, 0.5);
   // "all" also moves the shapes; the loss still drops.
   cfg.photometric_params = "all";
   std::vector<Gaussian> all = start;
@@ -307,6 +323,8 @@ TEST(PhotometricRefine, BadConfigurationIsNamed) {
             "mapping.photometric_mean_gate must be >= 0 (0 = no bound), got -1");
   EXPECT_EQ(message([](MappingConfig* c) { c->photometric_mean_prior = std::nan(""); }),
             "mapping.photometric_mean_prior must be >= 0, got nan");
+  EXPECT_EQ(message([](MappingConfig* c) { c->photometric_mean_space = "euclid"; }),
+            "mapping.photometric_mean_space: expected whitened or metric, got 'euclid'");
   EXPECT_EQ(message([](MappingConfig* c) { c->photometric_params = "colour"; }),
             "mapping.photometric_params: expected appearance, means or all, got 'colour'");
   // refinePhotometric validates too, and checks the prior's size.
