@@ -132,6 +132,40 @@ bool BiasRandomWalkFactor::Evaluate(double const* const* parameters, double* res
   return true;
 }
 
+// ------------------------------------------------------------------------ ZeroMotionFactor
+
+ZeroMotionFactor::ZeroMotionFactor(double sigma_p, double sigma_rot, double sigma_v)
+    : inv_p_(1.0 / sigma_p), inv_rot_(1.0 / sigma_rot), inv_v_(1.0 / sigma_v) {}
+
+bool ZeroMotionFactor::Evaluate(double const* const* parameters, double* residuals,
+                                double** jacobians) const {
+  const SE3 T_i = poseFromParams(parameters[0]);
+  const SE3 T_j = poseFromParams(parameters[1]);
+  const Eigen::Map<const Vec9> sb_j(parameters[2]);
+  const Mat3 R_ij = T_i.rotation().transpose() * T_j.rotation();
+  const Vec3 r_R = so3::log(R_ij);
+  Eigen::Map<Vec9> r(residuals);
+  r.head<3>() = inv_p_ * (T_j.translation() - T_i.translation());
+  r.segment<3>(3) = inv_rot_ * r_R;
+  r.tail<3>() = inv_v_ * sb_j.head<3>();
+  if (!jacobians) return true;
+  const Mat3 Jr_inv = so3::rightJacobianInv(r_R);
+  for (int k = 0; k < 2; ++k) {
+    if (!jacobians[k]) continue;
+    Mat96 J = Mat96::Zero();
+    J.block<3, 3>(0, 0) = (k == 0 ? -inv_p_ : inv_p_) * Mat3::Identity();
+    J.block<3, 3>(3, 3) =
+        k == 0 ? Mat3(-inv_rot_ * Jr_inv * R_ij.transpose()) : Mat3(inv_rot_ * Jr_inv);
+    writeLifted<9>(J, parameters[k], jacobians[k]);
+  }
+  if (jacobians[2]) {
+    Eigen::Map<Eigen::Matrix<double, 9, 9, Eigen::RowMajor>> J(jacobians[2]);
+    J.setZero();
+    J.block<3, 3>(6, 0) = inv_v_ * Mat3::Identity();
+  }
+  return true;
+}
+
 // ----------------------------------------------------------------------- ReprojectionFactor
 
 ReprojectionFactor::ReprojectionFactor(const CameraModel* camera, const SE3& T_b_c0,

@@ -48,6 +48,21 @@ class BiasRandomWalkFactor final : public ceres::SizedCostFunction<6, 9, 9> {
   Eigen::Matrix<double, 6, 1> sqrt_info_diag_;
 };
 
+// Zero motion between states i and j (zero-velocity update, as OpenVINS' ZUPT): the platform
+// stood still over [t_i, t_j], so the relative pose is the identity and v_j = 0:
+//   r = [ (p_j - p_i) / sigma_p ; Log(R_i^T R_j) / sigma_rot ; v_j / sigma_v ]   (9 dims).
+// Parameters: pose_i (7), pose_j (7), speed-bias_j (9). d r_R/dphi_i = -Jr^-1(r_R) R_j^T R_i,
+// d r_R/dphi_j = Jr^-1(r_R) (as the IMU factor's rotation residual).
+class ZeroMotionFactor final : public ceres::SizedCostFunction<9, 7, 7, 9> {
+ public:
+  ZeroMotionFactor(double sigma_p, double sigma_rot, double sigma_v);
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override;
+
+ private:
+  double inv_p_, inv_rot_, inv_v_;
+};
+
 // Landmark: inverse depth rho along the unit bearing f_h of its host frame's left camera.
 // Observation in camera `cam` (0 left, 1 right) of a target frame different from the host:
 //   q = rho * p_c = R_cb R_wt^T (R_wh (R_bc0 f + rho t_bc0) + rho (t_wh - t_wt)) + rho t_cb,

@@ -156,6 +156,28 @@ TEST(Factors, BiasRandomWalkJacobians) {
   checkJacobians(f, {a, b}, {Block::kEuclidean, Block::kEuclidean}, 1e-6, 1e-7);
 }
 
+TEST(Factors, ZeroMotionFactorJacobiansAndValue) {
+  std::mt19937 g(4);
+  ZeroMotionFactor f(1e-3, 2e-3, 1e-2);
+  for (int it = 0; it < 5; ++it) {
+    const SE3 Ti = randomPose(&g);
+    const SE3 Tj = Ti * SE3::exp((Vec6() << 0.01, -0.02, 0.03, 0.2, -0.1, 0.3).finished());
+    std::vector<double> sj = {0.4, 0.1, -0.3, 0.01, 0.02, 0.03, 0.1, 0.2, 0.3};
+    checkJacobians(f, {poseVec(Ti), poseVec(Tj), sj},
+                   {Block::kPose, Block::kPose, Block::kEuclidean}, 1e-6);
+  }
+  // Zero at standstill (same pose, v = 0, any bias); whitened by the sigmas otherwise.
+  const auto pi = poseVec(SE3(so3::expQuat(Vec3(0.1, 0.2, -0.3)), Vec3(1, 2, 3)));
+  std::vector<double> sj = {0, 0, 0, 0.01, 0.02, 0.03, 0.1, 0.2, 0.3};
+  const double* p[3] = {pi.data(), pi.data(), sj.data()};
+  Vec9 r;
+  ASSERT_TRUE(f.Evaluate(p, r.data(), nullptr));
+  EXPECT_LT(r.norm(), 1e-12);
+  sj[1] = 0.02;
+  ASSERT_TRUE(f.Evaluate(p, r.data(), nullptr));
+  EXPECT_NEAR(r[7], 2.0, 1e-12);
+}
+
 TEST(Factors, ReprojectionFactorJacobians) {
   const RigCalibration rig = eurocRig();
   const auto& st = rig.stereo;
