@@ -1,5 +1,6 @@
 gvio_module(NAME backend
   SOURCES preintegration.cpp manifold.cpp factors.cpp marginalization.cpp initializer.cpp
+          window_solver.cpp
           backend_config.cpp estimator.cpp estimator_marginalization.cpp
   DEPS gvio_core Ceres::ceres
   TEST_DEPS gvio_sim)

@@ -1,0 +1,94 @@
+#pragma once
+// WindowSolver: Levenberg-Marquardt for the sliding window's structure, replacing Ceres'
+// generic DENSE_SCHUR (whose Schur eliminator has no specialization for our 1-dim inverse
+// depths, and which rebuilds every matrix per solve).
+//
+// Problem: "state" blocks (poses on a manifold, speed-biases) and scalar "landmark" blocks
+// (inverse depths), residual blocks given as ceres::CostFunction (the existing analytic
+// factors) with an optional robust loss. A residual touches any number of state blocks and at
+// most one landmark. Each iteration:
+//   1. evaluates residuals and Jacobians, lifts pose Jacobians to the tangent space with the
+//      manifold's PlusJacobian, applies the loss as Ceres does for rho'' <= 0 (IRLS: scale by
+//      sqrt(rho'), the case of Cauchy);
+//   2. accumulates the dense normal equations of the states, H = J^T J and g = J^T r, and per
+//      landmark its scalar h_ll, g_l and coupling column w_l (nonzero only at the blocks it
+//      shares residuals with);
+//   3. adds Ceres' LM damping diag(J^T J) / radius (clamped to [1e-6, 1e32]) to every
+//      parameter, eliminates each landmark (H -= w_l w_l^T / h_ll, g -= w_l g_l / h_ll),
+//      solves H dx = -g by Cholesky and back-substitutes dl = -(g_l + w_l^T dx) / h_ll;
+//   4. accepts the step when the cost drops by at least 1e-3 of the model's prediction, and
+//      updates the radius as Ceres' LEVENBERG_MARQUARDT strategy does (success: radius /=
+//      max(1/3, 1 - (2 rho - 1)^3); failure: radius /= v, v *= 2).
+// It stops at max_iterations, when a step lowers the cost by less than function_tolerance of
+// it, when the step is negligible (parameter_tolerance) or after max_time_s.
+#include <ceres/cost_function.h>
+#include <ceres/loss_function.h>
+#include <ceres/manifold.h>
+
+#include <Eigen/Core>
+#include <vector>
+
+namespace gvio {
+
+struct WindowSolverOptions {
+  int max_iterations = 8;
+  double function_tolerance = 1e-4;
+  double parameter_tolerance = 1e-8;
+  double initial_trust_region_radius = 1e4;
+  double min_relative_decrease = 1e-3;
+  double max_time_s = 1e9;
+};
+
+struct WindowSolverSummary {
+  int iterations = 0;           // evaluations of the linearization, the initial one included
+  int successful_steps = 0;
+  double initial_cost = 0.0;    // 1/2 sum rho(|r|^2), as Ceres' cost
+  double final_cost = 0.0;
+  double linear_solver_ms = 0.0;  // elimination + Cholesky + back-substitution
+  bool converged = false;
+};
+
+class WindowSolver {
+ public:
+  // State block of `ambient` doubles at x (nullptr manifold: Euclidean). Returns its index.
+  int addState(double* x, int ambient, const ceres::Manifold* manifold = nullptr);
+  // Scalar landmark parameter at x. Returns its index.
+  int addLandmark(double* x);
+  // A residual block; `params` lists, in the cost function's parameter order, state indices
+  // (>= 0) or landmark indices encoded as -1 - index. Not owned: cost and loss must outlive
+  // solve(). At most one landmark per residual.
+  void addResidual(const ceres::CostFunction* cost, const ceres::LossFunction* loss,
+                   const std::vector<int>& params);
+
+  WindowSolverSummary solve(const WindowSolverOptions& options);
+
+  // 1/2 sum rho(|r|^2) at the current parameters.
+  double cost() const;
+
+ private:
+  struct State {
+    double* x;
+    int ambient, tangent, offset;
+    const ceres::Manifold* manifold;
+  };
+  struct Residual {
+    const ceres::CostFunction* cost;
+    const ceres::LossFunction* loss;
+    std::vector<int> params;
+    int landmark = -1;   // index, or -1
+    int jac_offset = 0;  // into jac_ (rows x total tangent columns of its blocks)
+    int res_offset = 0;  // into res_
+  };
+  // Residuals (robustified) and tangent Jacobians at the current parameters; the cost.
+  double linearize();
+  void snapshot(std::vector<double>* state_x, std::vector<double>* lm_x) const;
+  void restore(const std::vector<double>& state_x, const std::vector<double>& lm_x);
+
+  std::vector<State> states_;
+  std::vector<double*> landmarks_;
+  std::vector<Residual> residuals_;
+  int dim_ = 0;  // total state tangent size
+  std::vector<double> jac_, res_;
+};
+
+}  // namespace gvio
