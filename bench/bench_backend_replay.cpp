@@ -2,7 +2,10 @@
 // be timed (thread CPU time, per frame) and scored (ATE) without re-running the front-end.
 //
 //   build-be/bin/bench_backend_replay --dataset DIR --cache FILE [--preset YAML] [--set key=value]
+//                                     [--states FILE]
 // (run from the repository root: the preset defaults to configs/sim.yaml)
+// --states writes one line per frame: t[s] status p_w(3) v_w(3) |v| b_g(3) b_a(3) static (zero-velocity test)
+// (the estimator's output state, also before initialization: then status "uninitialized").
 //
 // The first call with a missing FILE runs front-end + estimator sequentially, as the pipeline
 // does (gyro prior from the estimator's bias), and records every frame's FrameObservations
@@ -144,7 +147,7 @@ double threadCpuMs() {
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string dataset, cache, preset;
+  std::string dataset, cache, preset, states_path;
   std::vector<std::string> sets;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -156,8 +159,10 @@ int main(int argc, char** argv) {
     else if (a == "--cache") cache = val();
     else if (a == "--preset") preset = val();
     else if (a == "--set") sets.push_back(val());
+    else if (a == "--states") states_path = val();
     else {
-      std::fprintf(stderr, "usage: %s --dataset DIR --cache FILE [--preset YAML] [--set k=v]\n",
+      std::fprintf(stderr, "usage: %s --dataset DIR --cache FILE [--preset YAML] [--set k=v] "
+                   "[--states FILE]\n",
                    argv[0]);
       return 2;
     }
@@ -207,6 +212,10 @@ int main(int argc, char** argv) {
   }
 
   Estimator est(rig, cfg.backend);
+  std::FILE* states = states_path.empty() ? nullptr : std::fopen(states_path.c_str(), "w");
+  if (!states_path.empty() && !states) throw std::runtime_error("cannot write " + states_path);
+  if (states)
+    std::fprintf(states, "# t status px py pz vx vy vz speed bgx bgy bgz bax bay baz static\n");
   std::vector<StampedPose> traj;
   std::vector<double> cpu_ms, wall_ms;
   double landmarks = 0, vis = 0, iters = 0, feats = 0;
@@ -229,11 +238,19 @@ int main(int argc, char** argv) {
       ++n_stats;
     }
     if (s.valid && tracking) traj.push_back({s.t, s.T_w_b});
+    if (states) {
+      const Vec3 p = s.T_w_b.translation();
+      std::fprintf(states, "%.9f %s %.5f %.5f %.5f %.5f %.5f %.5f %.5f %.6f %.6f %.6f %.5f %.5f %.5f %d\n",
+                   nsToSec(s.t), toString(est.status()), p.x(), p.y(), p.z(), s.v_w.x(), s.v_w.y(),
+                   s.v_w.z(), s.v_w.norm(), s.b_g.x(), s.b_g.y(), s.b_g.z(), s.b_a.x(), s.b_a.y(),
+                   s.b_a.z(), int(est.stats().last_static));
+    }
     if (est.status() == EstimatorStatus::kLost || est.status() == EstimatorStatus::kDiverged) {
       est.reset();
       ++resets;
     }
   }
+  if (states) std::fclose(states);
   auto mean = [](const std::vector<double>& v) {
     double s = 0;
     for (double x : v) s += x;
@@ -254,6 +271,8 @@ int main(int argc, char** argv) {
   std::printf("prior dim %d rank %d, outliers %ld, landmarks dropped %ld, marg %ld\n",
               st.prior_dim, st.prior_rank, st.outliers_dropped, st.landmarks_dropped,
               st.marginalizations);
+  std::printf("static frames %ld (last segment), static-speed violations %ld, max static speed "
+              "%.3f m/s\n", st.static_frames, st.static_speed_violations, st.max_static_speed);
   if (auto gt = reader.groundTruthPath()) {
     try {
       const AteResult ate = evaluateAte(readTrajectory(*gt), traj);

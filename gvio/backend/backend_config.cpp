@@ -69,6 +69,27 @@ void bindBackendConfig(ConfigSchema& s, BackendConfig* c) {
   s.add(p + "init.prior_sigma_bg", &c->init_prior_sigma_bg, "prior sigma of gyro bias (rad/s)");
   s.add(p + "init.prior_sigma_ba", &c->init_prior_sigma_ba,
         "prior sigma of accel bias (m/s^2)");
+  s.add(p + "zupt.enabled", &c->zupt_enabled,
+        "zero-velocity update: a static frame (quiet IMU and still image) gets a zero-motion "
+        "factor (identity relative pose, v = 0)");
+  s.add(p + "zupt.window_s", &c->zupt_window_s,
+        "time span of the standstill test (IMU samples and image displacement) (s)");
+  s.add(p + "zupt.max_gyro_std", &c->zupt_max_gyro_std,
+        "static when every gyro axis' std over the window is below this (rad/s)");
+  s.add(p + "zupt.max_accel_std", &c->zupt_max_accel_std,
+        "static when every accel axis' std over the window is below this (m/s^2)");
+  s.add(p + "zupt.max_motion_px", &c->zupt_max_motion_px,
+        "static when the median left-image displacement of the tracked features over the "
+        "window is below this (px; the median ignores moving objects on < 50% of the tracks)");
+  s.add(p + "zupt.min_tracks", &c->zupt_min_tracks,
+        "tracked features the image test needs (fewer: not static)");
+  s.add(p + "zupt.sigma_p", &c->zupt_sigma_p,
+        "zero-motion factor: sigma of the relative position (m)");
+  s.add(p + "zupt.sigma_rot", &c->zupt_sigma_rot,
+        "zero-motion factor: sigma of the relative rotation (rad)");
+  s.add(p + "zupt.sigma_v", &c->zupt_sigma_v, "zero-motion factor: sigma of the velocity (m/s)");
+  s.add(p + "zupt.max_static_speed", &c->zupt_max_static_speed,
+        "health: a static frame solved faster than this counts as a static-speed violation (m/s)");
   s.add(p + "health.max_velocity", &c->max_velocity, "diverged above this speed (m/s)");
   s.add(p + "health.max_bias_g", &c->max_bias_g, "diverged above this gyro bias (rad/s)");
   s.add(p + "health.max_bias_a", &c->max_bias_a, "diverged above this accel bias (m/s^2)");

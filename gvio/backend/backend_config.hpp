@@ -69,6 +69,26 @@ struct BackendConfig {
   double init_prior_sigma_v = 0.1;     // m/s
   double init_prior_sigma_bg = 1e-2;   // rad/s (EuRoC-like biases: ~1e-2)
   double init_prior_sigma_ba = 0.2;    // m/s^2
+  // Zero-velocity update (ZUPT, as OpenVINS): a frame is static when, over the last
+  // zupt_window_s (to the oldest window frame that recent), the IMU is quiet (every axis' std
+  // below the thresholds; defaults as the standstill initializer's, for EuRoC's vibrating
+  // standstill) AND the MEDIAN left-image displacement of the tracked features is below
+  // zupt_max_motion_px (scaled by the time covered / zupt_window_s). The median, not the mean:
+  // moving objects covering less than half of the tracks do not hide a standstill. A static
+  // frame gets a zero-motion factor to the previous state (identity relative pose, v = 0);
+  // moving-object tracks then fail the chi-square test and are dropped.
+  bool zupt_enabled = true;
+  double zupt_window_s = 0.2;
+  double zupt_max_gyro_std = 0.1;    // rad/s
+  double zupt_max_accel_std = 1.0;   // m/s^2
+  double zupt_max_motion_px = 0.3;   // median displacement over zupt_window_s
+  int zupt_min_tracks = 20;          // tracked features the image test needs
+  double zupt_sigma_p = 1e-3;        // m, relative position between consecutive states
+  double zupt_sigma_rot = 1e-3;      // rad, relative rotation
+  double zupt_sigma_v = 1e-2;        // m/s
+  // Health: a static frame (test above) whose solved speed exceeds this counts as a
+  // "static but moving" frame (BackendStats::static_speed_violations; drift sign).
+  double zupt_max_static_speed = 0.1;  // m/s
   // Health checks (status()).
   double max_velocity = 30.0;
   double max_bias_g = 0.5;

@@ -166,11 +166,13 @@ State Estimator::addFrame(const FrameObservations& obs) {
   window_.push_back(std::move(f));
   FrameState* cur = window_.back().get();
   cur->keyframe = isKeyframe(*cur);
+  cur->is_static = detectStatic(*cur);
   if (cur->keyframe) createLandmarks(cur);
 
   solve();
   rejectOutliers();
   reintegrateIfNeeded();
+  recordStatic(*cur);
   updateStatus(*cur);
   const State out = toState(*cur);
   if (cfg_.debug_check_marginalization) {
@@ -234,25 +236,6 @@ void Estimator::startWindow(const FrameObservations& obs, const State& s) {
   init_frames_.clear();
 }
 
-namespace {
-
-// Mean left-image displacement of the features two frames share (0 when none).
-double imageMotionPx(const FrameObservations& a, const FrameObservations& b) {
-  std::unordered_map<int64_t, Vec2> uv0;
-  for (const auto& o : a.features) uv0[o.id] = o.uv_left;
-  double sum = 0.0;
-  int n = 0;
-  for (const auto& o : b.features) {
-    auto it = uv0.find(o.id);
-    if (it == uv0.end()) continue;
-    sum += (o.uv_left - it->second).norm();
-    ++n;
-  }
-  return n == 0 ? 0.0 : sum / n;
-}
-
-}  // namespace
-
 bool Estimator::tryInitialize(const FrameObservations& obs) {
   init_frames_.push_back(obs);
   while (static_cast<int>(init_frames_.size()) > std::max(2, cfg_.init_moving_frames))
@@ -265,8 +248,10 @@ bool Estimator::tryInitialize(const FrameObservations& obs) {
       if (s.t >= t_begin && s.t <= obs.t) win.push_back(s);
     const StandstillResult st = detectStandstill(win, cfg_.init_standstill_max_gyro_std,
                                                  cfg_.init_standstill_max_accel_std);
+    // The median, not the mean: a moving object in front of a still camera must not turn a
+    // standstill into a "moving start" aligned to the object's motion.
     const bool still_image =
-        imageMotionPx(init_frames_.front(), obs) < cfg_.init_min_motion_px;
+        medianImageMotionPx(init_frames_.front(), obs) < cfg_.init_min_motion_px;
     if (st.ok && still_image) {
       State s;
       s.t = obs.t;
@@ -280,7 +265,7 @@ bool Estimator::tryInitialize(const FrameObservations& obs) {
   // Moving start: visual-inertial alignment over the buffered frames. Without image motion
   // it is degenerate: wait for the standstill test instead.
   if (static_cast<int>(init_frames_.size()) < cfg_.init_moving_frames) return false;
-  if (imageMotionPx(init_frames_.front(), obs) < cfg_.init_min_motion_px) return false;
+  if (medianImageMotionPx(init_frames_.front(), obs) < cfg_.init_min_motion_px) return false;
   std::vector<FrameObservations> frames(init_frames_.begin(), init_frames_.end());
   std::vector<SE3> T_b0_bk;
   if (!estimateStereoPoses(rig_.stereo, frames, cfg_.init_min_features,
@@ -304,6 +289,38 @@ bool Estimator::tryInitialize(const FrameObservations& obs) {
   stats_.init_method = "moving";
   startWindow(obs, s);
   return true;
+}
+
+// Zero-velocity test over [t_ref, t_cur], t_ref the oldest window frame at most
+// zupt_window_s back (right after initialization only the previous frame): quiet IMU and a
+// still image (median feature displacement: moving objects on fewer than half of the tracks
+// do not count).
+bool Estimator::detectStatic(const FrameState& cur) const {
+  const FrameState* ref = nullptr;
+  for (const auto& f : window_) {
+    if (f.get() == &cur) break;
+    if (nsToSec(cur.t - f->t) <= cfg_.zupt_window_s + 1e-6) {
+      ref = f.get();
+      break;
+    }
+  }
+  if (!ref) return false;
+  int shared = 0;
+  const double motion = medianImageMotionPx(ref->obs, cur.obs, &shared);
+  if (shared < cfg_.zupt_min_tracks || !(motion < cfg_.zupt_max_motion_px)) return false;
+  std::vector<ImuSample> win;
+  for (const auto& s : imu_)
+    if (s.t >= ref->t && s.t <= cur.t) win.push_back(s);
+  return detectStandstill(win, cfg_.zupt_max_gyro_std, cfg_.zupt_max_accel_std).ok;
+}
+
+void Estimator::recordStatic(const FrameState& cur) {
+  stats_.last_static = cur.is_static;
+  if (!cur.is_static) return;
+  ++stats_.static_frames;
+  const double speed = Eigen::Map<const Vec3>(cur.sb.data()).norm();
+  stats_.max_static_speed = std::max(stats_.max_static_speed, speed);
+  if (!(speed <= cfg_.zupt_max_static_speed)) ++stats_.static_speed_violations;
 }
 
 bool Estimator::isKeyframe(const FrameState& f) const {
@@ -453,6 +470,10 @@ void Estimator::buildProblem(ceres::Problem* problem, bool with_loss) {
                                                        imu_calib_.accel_random_walk,
                                                        b->imu_from_prev->dt()),
                               nullptr, a->sb.data(), b->sb.data());
+    if (cfg_.zupt_enabled && b->is_static)
+      problem->AddResidualBlock(
+          new ZeroMotionFactor(cfg_.zupt_sigma_p, cfg_.zupt_sigma_rot, cfg_.zupt_sigma_v),
+          nullptr, a->pose.data(), b->pose.data(), b->sb.data());
   }
   for (auto& [id, lm] : landmarks_) {
     for (const auto& v : visualTerms(lm))
@@ -537,6 +558,7 @@ void Estimator::dropFrame(size_t index) {
   auto merged = std::make_shared<ImuPreintegrator>(*f->imu_from_prev);
   merged->append(*next->imu_from_prev);
   next->imu_from_prev = merged;
+  next->is_static = f->is_static && next->is_static;  // still over both intervals
   for (auto it = landmarks_.begin(); it != landmarks_.end();) {
     if (it->second.host == f) {
       it = landmarks_.erase(it);
@@ -609,7 +631,7 @@ void Estimator::updateStats() {
 void Estimator::pruneImu() {
   TimeNs keep_from;
   if (initialized_ && !window_.empty()) {
-    keep_from = window_.back()->t - secToNs(0.05);
+    keep_from = window_.back()->t - secToNs(std::max(0.05, cfg_.zupt_window_s + 0.05));
   } else {
     const TimeNs oldest = init_frames_.empty() ? (imu_.empty() ? 0 : imu_.back().t)
                                                : init_frames_.front().t;

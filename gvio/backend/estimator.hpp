@@ -72,6 +72,11 @@ struct BackendStats {
   TimeNs init_time = 0;          // frame time at which initialization succeeded
   double init_data_s = 0.0;      // IMU/visual data consumed before initialization (s)
   double marg_max_shift = 0.0;   // debug_check_marginalization: largest pose shift (tangent)
+  // Zero-velocity test (backend.zupt.*): run on every frame, also with zupt.enabled false.
+  bool last_static = false;          // the newest frame passed it (zero-motion factor if enabled)
+  long static_frames = 0;            // frames that passed it (since the last reset)
+  long static_speed_violations = 0;  // static frames solved faster than zupt.max_static_speed
+  double max_static_speed = 0.0;     // largest solved speed of a static frame (m/s)
 };
 
 class Estimator {
@@ -115,6 +120,8 @@ class Estimator {
   std::shared_ptr<ImuPreintegrator> preintegrate(TimeNs t0, TimeNs t1, const Vec3& bg,
                                                  const Vec3& ba) const;
   bool isKeyframe(const FrameState& f) const;
+  bool detectStatic(const FrameState& cur) const;
+  void recordStatic(const FrameState& cur);
   void addObservations(FrameState* f, const FrameObservations& obs);
   void createLandmarks(FrameState* f);
   void solve();

@@ -16,6 +16,9 @@ struct Estimator::FrameState {
   TimeNs t = 0;
   int frame_index = 0;
   bool keyframe = false;
+  // Zero-velocity test passed: the platform stood still from the previous state to this one
+  // (a zero-motion factor joins them when backend.zupt.enabled).
+  bool is_static = false;
   std::array<double, 7> pose{};  // t_w_b, q_w_b (x y z w)
   std::array<double, 9> sb{};    // v_w, b_g, b_a
   std::shared_ptr<ImuPreintegrator> imu_from_prev;  // null for the oldest state

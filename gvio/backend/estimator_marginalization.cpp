@@ -131,6 +131,9 @@ void Estimator::marginalizeOldest() {
   addFactor(new BiasRandomWalkFactor(imu_calib_.gyro_random_walk, imu_calib_.accel_random_walk,
                                      n1->imu_from_prev->dt()),
             {m->sb.data(), n1->sb.data()}, false);
+  if (cfg_.zupt_enabled && n1->is_static)
+    addFactor(new ZeroMotionFactor(cfg_.zupt_sigma_p, cfg_.zupt_sigma_rot, cfg_.zupt_sigma_v),
+              {m->pose.data(), n1->pose.data(), n1->sb.data()}, false);
   // Visual factors of the hosted landmarks; only keyframe targets enter the prior (recent
   // non-keyframes will be dropped, and the prior must not reference them).
   for (int64_t id : hosted) {

@@ -231,6 +231,67 @@ TEST(Estimator, LatestPoseNeesIsConsistent) {
   EXPECT_LT(mean, hi);
 }
 
+// Issue #6 at the back-end: during a 2 s standstill, 40% of the tracks belong to a "body"
+// sliding sideways at 20 px/s (left and right together: a consistent moving object). The
+// standstill initializer (median image motion) and the zero-velocity update hold the state:
+// the body's observations fail the chi-square test instead of pulling the pose.
+TEST(Estimator, ZeroVelocityHoldsAStandstillWithAMovingObject) {
+  SimOptions o;
+  o.duration_s = 3.0;
+  o.standstill_s = 2.0;
+  o.seed = 3;
+  // KLT-like pixel noise: a tracked feature of a still image moves by ~0.03 px between frames
+  // (the simulator's independent 0.5 px per frame would hide any standstill from the image test).
+  o.pixel_sigma = 0.05;
+  SimRun run = backend_test::simulate(o);
+  for (auto& f : run.frames) {
+    const double t = nsToSec(f.t);
+    if (t < 0.2 || t > 2.0) continue;
+    for (auto& ob : f.features) {
+      if (ob.id % 5 >= 2) continue;
+      const Vec2 shift(20.0 * (t - 0.2), 0.0);
+      ob.uv_left += shift;
+      ob.uv_right += shift;
+    }
+  }
+  auto drift = [&](const BackendConfig& cfg, long* static_frames, bool bad_start = false) {
+    Estimator est(run.rig, cfg);
+    if (bad_start) {
+      // A wrong start (as the old mean-motion initializer's): the true state at rest but
+      // moving at 0.5 m/s.
+      State init = backend_test::trueState(run, 0);
+      init.v_w = Vec3(0.5, 0.0, 0.0);
+      est.initializeWith(init);
+    }
+    const auto states = backend_test::runEstimator(run, &est);
+    const State* first = nullptr;
+    double d = 0.0;
+    for (const auto& s : states) {
+      if (!s.valid || nsToSec(s.t) > o.standstill_s) continue;
+      if (!first) first = &s;
+      d = std::max(d, (s.T_w_b.translation() - first->T_w_b.translation()).norm());
+    }
+    *static_frames = est.stats().static_frames;
+    EXPECT_EQ(est.stats().init_method, bad_start ? "given" : "standstill");
+    return d;
+  };
+  long static_on = 0, static_off = 0;
+  BackendConfig off = testConfig();
+  off.zupt_enabled = false;
+  const double d_on = drift(testConfig(), &static_on), d_off = drift(off, &static_off);
+  long static_bad_on = 0, static_bad_off = 0;
+  const double b_on = drift(testConfig(), &static_bad_on, true);
+  const double b_off = drift(off, &static_bad_off, true);
+  std::printf("moving object during standstill: drift %.4f m with ZUPT (%ld static frames), "
+              "%.4f m without; after a 0.5 m/s wrong start %.4f m with ZUPT, %.4f m without\n",
+              d_on, static_on, d_off, b_on, b_off);
+  EXPECT_LT(d_on, 0.01);
+  EXPECT_GE(static_on, 25);  // 0.5-2.0 s at 20 Hz: 30 frames
+  EXPECT_LE(d_on, d_off + 1e-3);
+  EXPECT_LT(b_on, 0.05);
+  EXPECT_LE(b_on, b_off + 1e-3);
+}
+
 TEST(Estimator, GrossOutliersAreDropped) {
   SimOptions o;
   o.duration_s = 6.0;

@@ -46,6 +46,43 @@ StandstillResult detectStandstill(const std::vector<ImuSample>& samples, double 
   return res;
 }
 
+namespace {
+
+double medianOf(std::vector<double>* d) {
+  if (d->empty()) return 0.0;
+  const auto mid = d->begin() + static_cast<long>(d->size() / 2);
+  std::nth_element(d->begin(), mid, d->end());
+  return *mid;
+}
+
+}  // namespace
+
+double medianImageMotionPx(const std::unordered_map<int64_t, FeatureObservation>& a,
+                           const std::unordered_map<int64_t, FeatureObservation>& b,
+                           int* shared) {
+  std::vector<double> d;
+  d.reserve(b.size());
+  for (const auto& [id, o] : b) {
+    auto it = a.find(id);
+    if (it != a.end()) d.push_back((o.uv_left - it->second.uv_left).norm());
+  }
+  if (shared) *shared = static_cast<int>(d.size());
+  return medianOf(&d);
+}
+
+double medianImageMotionPx(const FrameObservations& a, const FrameObservations& b,
+                           int* shared) {
+  std::unordered_map<int64_t, Vec2> uv0;
+  for (const auto& o : a.features) uv0[o.id] = o.uv_left;
+  std::vector<double> d;
+  for (const auto& o : b.features) {
+    auto it = uv0.find(o.id);
+    if (it != uv0.end()) d.push_back((o.uv_left - it->second).norm());
+  }
+  if (shared) *shared = static_cast<int>(d.size());
+  return medianOf(&d);
+}
+
 bool triangulateStereo(const StereoCalibration& stereo, const FeatureObservation& obs,
                        Vec3* bearing_c0, double* depth, double max_err_px) {
   if (!obs.has_right) return false;

@@ -6,6 +6,8 @@
 //    relative poses (3D-3D alignment, then a vision-only bundle adjustment); the gyro bias
 //    is solved from the rotation residuals of the preintegrations and gravity plus all
 //    velocities from the linear visual-inertial alignment (no scale: stereo is metric).
+#include <cstdint>
+#include <unordered_map>
 #include <vector>
 
 #include "gvio/backend/preintegration.hpp"
@@ -28,6 +30,15 @@ struct StandstillResult {
 };
 StandstillResult detectStandstill(const std::vector<ImuSample>& samples, double max_gyro_std,
                                   double max_accel_std);
+
+// Median left-image displacement (px) of the features (by id) two frames share, 0 when they
+// share none; `shared` receives their number. Robust to moving objects on fewer than half of
+// the tracks (the mean is not: one body crossing a still camera makes it several pixels).
+double medianImageMotionPx(const FrameObservations& a, const FrameObservations& b,
+                           int* shared = nullptr);
+double medianImageMotionPx(const std::unordered_map<int64_t, FeatureObservation>& a,
+                           const std::unordered_map<int64_t, FeatureObservation>& b,
+                           int* shared = nullptr);
 
 // Stereo triangulation of one observation in its frame's left camera: unit bearing and the
 // depth along it (distance from the camera center). False when either pixel cannot be
