@@ -12,6 +12,11 @@ pipeline:
   lost_frames: 10  # consecutive poor frames that declare loss
   max_time_gap_s: 0.5  # a longer gap between frames or IMU samples restarts the estimator (s)
   success_min_ratio: 0.9  # a run succeeds if it has poses for at least this fraction of its frames
+  health:
+    max_speed_mps: 10.0  # report health: diverged when the trajectory moves faster than this (m/s)
+    max_accel_mps2: 50.0  # report health: diverged when consecutive poses imply a larger acceleration (jump) (m/s^2)
+    max_static_violations: 3  # report health: diverged when this many frames move faster than backend.zupt.max_static_speed while IMU and images say static
+    max_relative_ate: 0.05  # report health, with ground truth only: ATE RMSE / path length above this is reported as ground_truth.ok = false (not part of success or the ground-truth-free verdict)
   map_keyframe_dist_m: 0.25  # mapping: a frame is mapped after the camera moved this far since the last one (m)
   map_keyframe_angle_deg: 10.0  # mapping: ... or turned this much (deg)
 frontend:
@@ -120,6 +125,17 @@ backend:
     prior_sigma_v: 0.1  # prior sigma of velocity (m/s)
     prior_sigma_bg: 0.01  # prior sigma of gyro bias (rad/s)
     prior_sigma_ba: 0.2  # prior sigma of accel bias (m/s^2)
+  zupt:
+    enabled: true  # zero-velocity update: a static frame (quiet IMU and still image) gets a zero-motion factor (identity relative pose, v = 0)
+    window_s: 0.2  # time span of the standstill test (IMU samples and image displacement) (s)
+    max_gyro_std: 0.1  # static when every gyro axis' std over the window is below this (rad/s)
+    max_accel_std: 1.0  # static when every accel axis' std over the window is below this (m/s^2)
+    max_motion_px: 0.3  # static when the median left-image displacement of the tracked features over the window is below this (px; the median ignores moving objects on < 50% of the tracks)
+    min_tracks: 20  # tracked features the image test needs (fewer: not static)
+    sigma_p: 0.001  # zero-motion factor: sigma of the relative position (m)
+    sigma_rot: 0.001  # zero-motion factor: sigma of the relative rotation (rad)
+    sigma_v: 0.01  # zero-motion factor: sigma of the velocity (m/s)
+    max_static_speed: 0.1  # health: a static frame solved faster than this counts as a static-speed violation (m/s)
   health:
     max_velocity: 30.0  # diverged above this speed (m/s)
     max_bias_g: 0.5  # diverged above this gyro bias (rad/s)
@@ -170,6 +186,7 @@ mapping:
   photometric_lr_scale: 0.005  # photometric refinement: Adam step size of the log scales
   photometric_lr_rotation: 0.002  # photometric refinement: Adam step size of the rotation increments (rad)
   photometric_mean_prior: 0.01  # photometric refinement: weight lambda of the Mahalanobis prior on the means (sigma_I^2)
+  photometric_mean_prior_cov: "footprint"  # photometric refinement: the means' prior covariance (uncertainty mode): the propagated one, or + the footprint patch (propagated|footprint)
   photometric_mean_gate: 7.815  # photometric refinement: largest Mahalanobis d^2 of a mean from its start (0 = none)
   photometric_keyframes: 20  # gvio run: keyframe images kept for the refinement (evenly thinned beyond)
   photometric_image_scale: 1.0  # gvio run: the kept keyframe images are resized by this factor, (0, 1]

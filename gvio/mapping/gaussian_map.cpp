@@ -121,9 +121,19 @@ std::vector<Gaussian> GaussianMap::gaussians() const {
 std::vector<Mat3> GaussianMap::meanCovariances() const {
   std::vector<Mat3> out;
   out.reserve(entries_.size());
-  for (const MapEntry& e : entries_)
-    out.push_back(mode_ == CovarianceMode::kUncertainty ? e.covariance()
-                                                        : toGaussian(e).covariance());
+  const bool footprint = cfg_.photometric_mean_prior_cov == "footprint";
+  for (const MapEntry& e : entries_) {
+    if (mode_ != CovarianceMode::kUncertainty) {
+      out.push_back(toGaussian(e).covariance());
+      continue;
+    }
+    Mat3 c = e.covariance();
+    if (footprint) {
+      const double f = cfg_.footprint_k * e.footprint_sum / std::max(e.count, 1);
+      c += f * f * Mat3::Identity();  // the surface patch the Gaussian stands for (toGaussian)
+    }
+    out.push_back(c);
+  }
   return out;
 }
 

@@ -61,7 +61,8 @@ class GaussianMap {
   std::vector<Gaussian> gaussians() const;
   // The uncertainty of each entry's mean (same order as gaussians()), the prior of the
   // photometric refinement: the fused propagated covariance Lambda^-1 (eq. 13 fused, voxel
-  // spread included) in the uncertainty mode; the sphere that is drawn in the baselines.
+  // spread included) in the uncertainty mode, plus (footprint_k footprint)^2 I where
+  // cfg.photometric_mean_prior_cov is "footprint"; the sphere that is drawn in the baselines.
   std::vector<Mat3> meanCovariances() const;
 
  private:

@@ -174,11 +174,29 @@ TEST(GaussianMap, InformationWeightedFusionInOneVoxel) {
   const Gaussian g = map.toGaussian(e);
   EXPECT_NEAR(intensityFromShDc(g.f_dc[0]), 0.3, 1e-6);
 
+  // The refinement's prior on the means: the fused propagated covariance, or with the footprint.
+  MappingConfig prop_cfg = cfg;
+  prop_cfg.photometric_mean_prior_cov = "propagated";
+  GaussianMap prop(prop_cfg);
+  prop.insert(sample(p1, C1, 0.2));
+  prop.insert(sample(p2, C2, 0.4));
+  ASSERT_EQ(prop.meanCovariances().size(), 1u);
+  EXPECT_LT((prop.meanCovariances()[0] - e.covariance()).norm(), 1e-15);
+  MappingConfig fp_cfg = cfg;
+  fp_cfg.photometric_mean_prior_cov = "footprint";
+  GaussianMap fp(fp_cfg);
+  fp.insert(sample(p1, C1, 0.2));
+  fp.insert(sample(p2, C2, 0.4));
+  const double f = cfg.footprint_k * 0.01;  // both samples' footprint is 1 cm
+  EXPECT_LT((fp.meanCovariances()[0] - (e.covariance() + f * f * Mat3::Identity())).norm(), 1e-15);
+
   // The isotropic baseline averages the same samples with equal weights.
   cfg.covariance_mode = "isotropic";
   GaussianMap iso(cfg);
   iso.insert(sample(p1, C1, 0.2));
   iso.insert(sample(p2, C2, 0.4));
+  EXPECT_LT((iso.meanCovariances()[0] - iso.toGaussian(iso.entries()[0]).covariance()).norm(),
+            1e-15);  // the drawn sphere
   EXPECT_LT((iso.entries()[0].mean() - 0.5 * (p1 + p2)).norm(), 1e-12);
   EXPECT_LT((iso.toGaussian(iso.entries()[0]).scale - Vec3::Constant(cfg.fixed_scale_m)).norm(),
             1e-12);

@@ -65,6 +65,10 @@ void bindMappingConfig(ConfigSchema& s, MappingConfig* c, const std::string& pre
         "photometric refinement: Adam step size of the rotation increments (rad)");
   s.add(p + "photometric_mean_prior", &c->photometric_mean_prior,
         "photometric refinement: weight lambda of the Mahalanobis prior on the means (sigma_I^2)");
+  s.addChoice(p + "photometric_mean_prior_cov", &c->photometric_mean_prior_cov,
+              {"propagated", "footprint"},
+              "photometric refinement: the means' prior covariance (uncertainty mode): the "
+              "propagated one, or + the footprint patch");
   s.add(p + "photometric_mean_gate", &c->photometric_mean_gate,
         "photometric refinement: largest Mahalanobis d^2 of a mean from its start (0 = none)");
   s.add(p + "photometric_keyframes", &c->photometric_keyframes,
@@ -96,6 +100,10 @@ void validateMappingConfig(const MappingConfig& c) {
   if (c.photometric_mean_space != "whitened" && c.photometric_mean_space != "metric")
     throw std::invalid_argument("mapping.photometric_mean_space: expected whitened or metric, got '" +
                                 c.photometric_mean_space + "'");
+  if (c.photometric_mean_prior_cov != "propagated" && c.photometric_mean_prior_cov != "footprint")
+    throw std::invalid_argument(
+        "mapping.photometric_mean_prior_cov: expected propagated or footprint, got '" +
+        c.photometric_mean_prior_cov + "'");
   require(c.photometric_lr_colour > 0.0, "photometric_lr_colour", "> 0", c.photometric_lr_colour);
   require(c.photometric_lr_opacity > 0.0, "photometric_lr_opacity", "> 0",
           c.photometric_lr_opacity);

@@ -80,6 +80,13 @@ struct MappingConfig {
   // Prior: per step, loss = MSE + lambda / N_px * sum |z|^2 -- the negative log posterior with a
   // photometric noise sigma_I^2 = lambda (intensities in [0,1]), scaled by 2 sigma_I^2 / N_px.
   double photometric_mean_prior = 0.01;
+  // The prior's covariance in the uncertainty mode: propagated (Lambda^-1 of the fused entry) or
+  // footprint (+ (footprint_k footprint)^2 I: a Gaussian stands for a surface patch, so it may
+  // slide across the ray within that patch, not only within the point's sub-mm lateral sigma).
+  // Measured (docs/mapping.md): propagated alone holds the means too tightly across the ray
+  // (-0.15 dB PSNR covered against no prior); footprint matches no prior's held-out scores while
+  // moving the means half as far.
+  std::string photometric_mean_prior_cov = "footprint";
   // Hard bound |z|^2 <= gate (chi2_3 95% = 7.815: the mean stays inside its 95% ellipsoid).
   double photometric_mean_gate = 7.815;  // 0: no bound
   int photometric_keyframes = 20;          // gvio run: keyframe images kept (evenly thinned)

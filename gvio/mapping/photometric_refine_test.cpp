@@ -325,6 +325,8 @@ TEST(PhotometricRefine, BadConfigurationIsNamed) {
             "mapping.photometric_mean_prior must be >= 0, got nan");
   EXPECT_EQ(message([](MappingConfig* c) { c->photometric_mean_space = "euclid"; }),
             "mapping.photometric_mean_space: expected whitened or metric, got 'euclid'");
+  EXPECT_EQ(message([](MappingConfig* c) { c->photometric_mean_prior_cov = "sphere"; }),
+            "mapping.photometric_mean_prior_cov: expected propagated or footprint, got 'sphere'");
   EXPECT_EQ(message([](MappingConfig* c) { c->photometric_params = "colour"; }),
             "mapping.photometric_params: expected appearance, means or all, got 'colour'");
   // refinePhotometric validates too, and checks the prior's size.
