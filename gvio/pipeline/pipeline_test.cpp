@@ -120,6 +120,46 @@ TEST(Pipeline, HeavilyDegradedSequenceCompletesAndReportsStatus) {
               r.frames_total, r.failures, int(r.success));
 }
 
+// Issue #6: a textured body crosses in front of the still camera during the simulated 2 s
+// standstill (moving bodies on ~15-30% of the image). Before the fix the mean image motion
+// made the initializer take a "moving start" aligned to the body (1.2 m/s), the estimate
+// kept that speed through the standstill (1.0 m ATE for this sequence) and the run was
+// still reported as a success. Now the standstill initializer fires (median image motion),
+// the zero-velocity update holds the state, and report health stays "ok".
+TEST(Pipeline, DynamicSceneStandstillDoesNotDrift) {
+  sim::SimOptions o;
+  o.seed = 1;
+  o.duration_s = 4.0;
+  o.degradations = sim::parseDegradations("dynamic:0.7");
+  const std::string ds = ensureSequence("room_dynamic07_4s_seed1", o);
+  const RunResult r = runOn(ds, testConfig());
+  // 81 frames: the first 0.5 s (10 frames) are the standstill initializer's window, so this
+  // short sequence ends just under the 90% success ratio; every later frame has a pose.
+  EXPECT_GE(r.frames_with_pose, r.frames_total - 11);
+  EXPECT_EQ(r.failures, 0);
+  ASSERT_FALSE(r.trajectory.empty());
+  const auto gt = readTrajectory(*EurocReader(ds).groundTruthPath());
+  ASSERT_FALSE(gt.empty());
+  // The platform stands still for the first o.standstill_s (2 s): every estimated pose up
+  // to then must stay where the first one is (the truth moves 0 m).
+  const TimeNs t_still_end = gt.front().t + secToNs(o.standstill_s);
+  double drift = 0.0;
+  const Vec3 p0 = r.trajectory.front().T_w_b.translation();
+  for (const auto& p : r.trajectory)
+    if (p.t <= t_still_end) drift = std::max(drift, (p.T_w_b.translation() - p0).norm());
+  const AteResult ate = ateOf(ds, r);
+  std::printf("dynamic standstill: init %s at %.2f s, drift over the standstill %.4f m, ATE %.4f m, "
+              "%ld static frames, health %s\n",
+              r.init_method.c_str(), r.init_time_s, drift, ate.trans_m.rmse,
+              r.backend_health.static_frames, r.health.status.c_str());
+  EXPECT_LT(drift, 0.05);
+  EXPECT_LT(ate.trans_m.rmse, 0.05);
+  EXPECT_EQ(r.init_method, "standstill");
+  EXPECT_GT(r.backend_health.static_frames, 20);
+  EXPECT_EQ(r.backend_health.static_speed_violations, 0);
+  EXPECT_EQ(r.health.status, "ok");
+}
+
 // A reader that forwards everything to an EurocReader; tests override next().
 class ForwardingReader : public DatasetReader {
  public:
@@ -234,6 +274,10 @@ TEST(Pipeline, InterruptedRunWritesValidPartialOutputs) {
   EXPECT_FALSE(rep["success"].get<bool>());
   EXPECT_EQ(rep["frames"]["processed"].get<int>(), 60);
   EXPECT_TRUE(rep.contains("ate_rmse_m"));
+  ASSERT_TRUE(rep.contains("health"));
+  EXPECT_EQ(rep["health"]["status"].get<std::string>(), "ok");
+  EXPECT_FALSE(rep["health"]["diverged"].get<bool>());
+  EXPECT_TRUE(rep["health"].contains("ground_truth"));
   EXPECT_TRUE(rep["config"].contains("frontend.stereo.matcher"));
   EXPECT_TRUE(fs::exists(w.plot));
   fs::remove_all(out);

@@ -37,12 +37,44 @@ nlohmann::json frontendStatsToJson(const FrontendStats& s) {
           {"mean_features_per_frame", s.frames ? double(s.features) / s.frames : 0.0}};
 }
 
+nlohmann::json healthToJson(const RunHealth& h) {
+  nlohmann::json j = {{"status", h.status},
+                      {"diverged", h.diverged},
+                      {"reasons", h.reasons},
+                      {"max_speed_mps", h.max_speed_mps},
+                      {"max_accel_mps2", h.max_accel_mps2},
+                      {"nonfinite_poses", h.nonfinite_poses},
+                      {"diverged_restarts", h.diverged_restarts},
+                      {"restarts", h.backend.failures},
+                      {"static_frames", h.backend.static_frames},
+                      {"static_speed_violations", h.backend.static_speed_violations},
+                      {"max_static_speed_mps", h.backend.max_static_speed},
+                      {"outliers_dropped", h.backend.outliers_dropped},
+                      {"thresholds",
+                       {{"max_speed_mps", h.config.max_speed_mps},
+                        {"max_accel_mps2", h.config.max_accel_mps2},
+                        {"max_static_violations", h.config.max_static_violations},
+                        {"max_relative_ate", h.config.max_relative_ate}}}};
+  if (h.has_ground_truth)
+    j["ground_truth"] = {{"ate_rmse_m", h.ate_rmse_m},
+                         {"ate_max_m", h.ate_max_m},
+                         {"path_length_m", h.gt_path_m},
+                         {"relative_ate", h.relative_ate},
+                         {"ok", h.ground_truth_ok}};
+  return j;
+}
+
 nlohmann::json makeRunReport(const RunResult& r, const ConfigSchema& config,
                              const std::string& dataset, const AteResult* ate) {
   nlohmann::json j;
   j["dataset"] = dataset;
   j["partial"] = r.interrupted;
-  j["success"] = r.success;
+  j["success"] = r.success;  // the paper's definition: poses for >= 90% of the frames
+  {
+    RunHealth h = r.health;
+    if (ate) h = assessHealth(r.trajectory, r.health.backend, r.health.config, ate);
+    j["health"] = healthToJson(h);
+  }
   j["frames"] = {{"total", r.frames_total},
                  {"processed", r.frames_processed},
                  {"with_pose", r.frames_with_pose},
@@ -141,7 +173,19 @@ std::string runSummary(const RunResult& r, const AteResult* ate) {
                 r.init_method.empty() ? "never" : r.init_method.c_str(), r.init_time_s, r.wall_s,
                 r.wall_s > 0 ? r.frames_processed / r.wall_s : 0.0, r.peak_memory_mib);
   s += buf;
-  s += std::string("status: ") + (r.success ? "SUCCESS" : "FAILED") + "\n";
+  s += std::string("status: ") + (r.success ? "SUCCESS" : "FAILED") +
+       " (poses for >= success_min_ratio of the frames)\n";
+  const RunHealth h =
+      ate ? assessHealth(r.trajectory, r.health.backend, r.health.config, ate) : r.health;
+  s += "health: " + h.status;
+  for (size_t i = 0; i < h.reasons.size(); ++i) s += (i ? "; " : " (") + h.reasons[i];
+  s += h.reasons.empty() ? "\n" : ")\n";
+  if (h.has_ground_truth) {
+    std::snprintf(buf, sizeof(buf),
+                  "ground truth: ATE %.4f m over a %.1f m path (%.2f%%, %s)\n", h.ate_rmse_m,
+                  h.gt_path_m, 100.0 * h.relative_ate, h.ground_truth_ok ? "ok" : "BROKEN");
+    s += buf;
+  }
   if (ate) {
     std::snprintf(buf, sizeof(buf), "ATE (%s): rmse %.4f m, mean %.4f, max %.4f over %zu poses\n",
                   alignmentName(ate->align).c_str(), ate->trans_m.rmse, ate->trans_m.mean,

@@ -14,6 +14,7 @@ namespace gvio {
 
 nlohmann::json timersToJson(const TimerRegistry& timers);
 nlohmann::json frontendStatsToJson(const FrontendStats& s);
+nlohmann::json healthToJson(const RunHealth& h);
 nlohmann::json makeRunReport(const RunResult& r, const ConfigSchema& config,
                              const std::string& dataset, const AteResult* ate);
 

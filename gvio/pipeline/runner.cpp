@@ -2,6 +2,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <mutex>
@@ -136,7 +137,10 @@ class BackendWorker {
     std::lock_guard<std::mutex> lock(bias_mutex_);
     return b_g_;
   }
-  void finish() { result_->timers.merge(est_.timers(), "backend."); }
+  void finish() {
+    result_->timers.merge(est_.timers(), "backend.");
+    addStats();
+  }
 
  private:
   void restart(const std::string& why) {
@@ -145,10 +149,21 @@ class BackendWorker {
     ++result_->failures;
     result_->failure_reasons.push_back(why);
     result_->timers.merge(est_.timers(), "backend.");
+    addStats();
     est_.reset();
     stitcher_.startSegment();
     ++result_->segments;
     poor_frames_ = 0;
+  }
+
+  // The estimator's counts restart with each segment: sum them up.
+  void addStats() {
+    const BackendStats& st = est_.stats();
+    HealthInputs& h = result_->backend_health;
+    h.static_frames += st.static_frames;
+    h.static_speed_violations += st.static_speed_violations;
+    h.max_static_speed = std::max(h.max_static_speed, st.max_static_speed);
+    h.outliers_dropped += st.outliers_dropped;
   }
 
   const SystemConfig& cfg_;
@@ -276,6 +291,9 @@ RunResult Runner::run(DatasetReader& reader, const std::atomic<bool>* stop) {
   const double ratio =
       result.frames_total ? double(result.frames_with_pose) / result.frames_total : 0.0;
   result.success = !result.interrupted && ratio >= pc.success_min_ratio;
+  result.backend_health.failures = result.failures;
+  result.backend_health.failure_reasons = result.failure_reasons;
+  result.health = assessHealth(result.trajectory, result.backend_health, pc.health);
   progress.finish();
   return result;
 }

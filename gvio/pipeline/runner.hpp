@@ -14,6 +14,7 @@
 #include "gvio/io/dataset.hpp"
 #include "gvio/io/trajectory_io.hpp"
 #include "gvio/mapping/gaussian_mapper.hpp"
+#include "gvio/pipeline/health.hpp"
 #include "gvio/pipeline/system_config.hpp"
 
 namespace gvio {
@@ -29,6 +30,10 @@ struct RunResult {
   int segments = 0;
   bool interrupted = false;      // stopped early (Ctrl-C): the outputs are partial
   bool success = false;          // poses for >= success_min_ratio of the frames, not interrupted
+  // Back-end counts summed over the segments (zero-velocity test, outliers) and the
+  // ground-truth-free divergence verdict built from them and the trajectory (health.hpp).
+  HealthInputs backend_health;
+  RunHealth health;
   std::string init_method;       // "standstill" | "moving" | "" (never initialized)
   double init_time_s = -1.0;     // seconds of data from the first frame to the first pose
   double wall_s = 0.0;

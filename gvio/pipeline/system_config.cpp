@@ -20,6 +20,17 @@ void bindSystemConfig(ConfigSchema& s, SystemConfig* c) {
         "a longer gap between frames or IMU samples restarts the estimator (s)");
   s.add("pipeline.success_min_ratio", &p.success_min_ratio,
         "a run succeeds if it has poses for at least this fraction of its frames");
+  s.add("pipeline.health.max_speed_mps", &p.health.max_speed_mps,
+        "report health: diverged when the trajectory moves faster than this (m/s)");
+  s.add("pipeline.health.max_accel_mps2", &p.health.max_accel_mps2,
+        "report health: diverged when consecutive poses imply a larger acceleration (jump) "
+        "(m/s^2)");
+  s.add("pipeline.health.max_static_violations", &p.health.max_static_violations,
+        "report health: diverged when this many frames move faster than "
+        "backend.zupt.max_static_speed while IMU and images say static");
+  s.add("pipeline.health.max_relative_ate", &p.health.max_relative_ate,
+        "report health, with ground truth only: ATE RMSE / path length above this is reported "
+        "as ground_truth.ok = false (not part of success or the ground-truth-free verdict)");
   s.add("pipeline.map_keyframe_dist_m", &p.map_keyframe_dist_m,
         "mapping: a frame is mapped after the camera moved this far since the last one (m)");
   s.add("pipeline.map_keyframe_angle_deg", &p.map_keyframe_angle_deg,

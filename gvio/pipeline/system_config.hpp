@@ -9,6 +9,7 @@
 #include "gvio/frontend/frontend_config.hpp"
 #include "gvio/io/dataset_config.hpp"
 #include "gvio/mapping/mapping_config.hpp"
+#include "gvio/pipeline/health.hpp"
 
 namespace gvio {
 
@@ -25,6 +26,9 @@ struct PipelineConfig {
   int lost_frames = 10;
   double max_time_gap_s = 0.5;   // a larger gap between frames (or IMU) forces a restart
   double success_min_ratio = 0.9;  // paper's success rate: poses for >= 90% of the frames
+  // Divergence indicators of report.json's "health" (gvio/pipeline/health.hpp), independent
+  // of `success` and of ground truth.
+  HealthConfig health;
   // With mapping.enabled: a frame joins the map when the camera moved this far (or turned
   // this much) since the last mapped frame, using the back-end's estimate at that frame.
   double map_keyframe_dist_m = 0.25;

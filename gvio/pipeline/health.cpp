@@ -1,0 +1,84 @@
+#include "gvio/pipeline/health.hpp"
+
+#include <cmath>
+#include <cstdio>
+
+namespace gvio {
+namespace {
+
+std::string fmt(const char* f, double a, double b) {
+  char buf[160];
+  std::snprintf(buf, sizeof(buf), f, a, b);
+  return buf;
+}
+
+double pathLength(const std::vector<StampedPose>& poses) {
+  double len = 0.0;
+  for (size_t k = 1; k < poses.size(); ++k)
+    len += (poses[k].T_w_b.translation() - poses[k - 1].T_w_b.translation()).norm();
+  return len;
+}
+
+}  // namespace
+
+RunHealth assessHealth(const std::vector<StampedPose>& trajectory, const HealthInputs& backend,
+                       const HealthConfig& cfg, const AteResult* ate) {
+  RunHealth h;
+  h.backend = backend;
+  h.config = cfg;
+  // Speed and acceleration by finite differences of consecutive poses (the stitched
+  // trajectory is continuous across restarts, so a restart is no jump by itself).
+  bool have_v = false;
+  Vec3 v_prev = Vec3::Zero();
+  for (size_t k = 0; k < trajectory.size(); ++k) {
+    const Vec3 p = trajectory[k].T_w_b.translation();
+    if (!p.allFinite() || !trajectory[k].T_w_b.so3().coeffs().allFinite()) {
+      ++h.nonfinite_poses;
+      have_v = false;
+      continue;
+    }
+    if (k == 0 || !trajectory[k - 1].T_w_b.translation().allFinite()) continue;
+    const double dt = nsToSec(trajectory[k].t - trajectory[k - 1].t);
+    if (!(dt > 0.0)) continue;
+    const Vec3 v = (p - trajectory[k - 1].T_w_b.translation()) / dt;
+    h.max_speed_mps = std::max(h.max_speed_mps, v.norm());
+    if (have_v) h.max_accel_mps2 = std::max(h.max_accel_mps2, (v - v_prev).norm() / dt);
+    v_prev = v;
+    have_v = true;
+  }
+  for (const auto& r : backend.failure_reasons)
+    if (r.find("diverged") != std::string::npos || r.find("NaN") != std::string::npos)
+      ++h.diverged_restarts;
+
+  if (h.nonfinite_poses > 0)
+    h.reasons.push_back(std::to_string(h.nonfinite_poses) + " non-finite poses");
+  if (h.diverged_restarts > 0)
+    h.reasons.push_back("estimator diverged " + std::to_string(h.diverged_restarts) + " time(s)");
+  if (h.max_speed_mps > cfg.max_speed_mps)
+    h.reasons.push_back(fmt("speed %.1f m/s above %.1f m/s", h.max_speed_mps, cfg.max_speed_mps));
+  if (h.max_accel_mps2 > cfg.max_accel_mps2)
+    h.reasons.push_back(fmt("jump: acceleration %.0f m/s^2 above %.0f m/s^2", h.max_accel_mps2,
+                            cfg.max_accel_mps2));
+  if (backend.static_speed_violations >= cfg.max_static_violations)
+    h.reasons.push_back(fmt("%.0f frames moving (up to %.2f m/s) while IMU and images say static",
+                            double(backend.static_speed_violations), backend.max_static_speed));
+  h.diverged = !h.reasons.empty();
+  if (h.diverged) {
+    h.status = "diverged";
+  } else if (backend.failures > 0) {
+    h.status = "warning";
+    h.reasons.push_back(std::to_string(backend.failures) + " restart(s): stitched trajectory");
+  }
+  if (ate && ate->matched > 1) {
+    h.has_ground_truth = true;
+    h.ate_rmse_m = ate->trans_m.rmse;
+    h.ate_max_m = ate->trans_m.max;
+    h.gt_path_m = pathLength(ate->gt_matched);
+    h.relative_ate = h.gt_path_m > 0.0 ? h.ate_rmse_m / h.gt_path_m : 0.0;
+    h.ground_truth_ok = h.gt_path_m > 0.0 ? h.relative_ate <= cfg.max_relative_ate
+                                          : h.ate_rmse_m <= cfg.max_relative_ate;
+  }
+  return h;
+}
+
+}  // namespace gvio

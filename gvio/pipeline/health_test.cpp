@@ -1,0 +1,79 @@
+// Run health: the ground-truth-free divergence verdict of report.json.
+#include "gvio/pipeline/health.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+namespace gvio {
+namespace {
+
+// 20 Hz, 1 m/s along x.
+std::vector<StampedPose> straightLine(int n) {
+  std::vector<StampedPose> t;
+  for (int k = 0; k < n; ++k) t.push_back({secToNs(0.05 * k), SE3(Quat::Identity(), Vec3(0.05 * k, 0, 0))});
+  return t;
+}
+
+TEST(Health, PlausibleTrajectoryIsOk) {
+  const RunHealth h = assessHealth(straightLine(100), HealthInputs{}, HealthConfig{});
+  EXPECT_EQ(h.status, "ok");
+  EXPECT_FALSE(h.diverged);
+  EXPECT_NEAR(h.max_speed_mps, 1.0, 1e-9);
+  EXPECT_LT(h.max_accel_mps2, 1e-6);
+  EXPECT_FALSE(h.has_ground_truth);
+}
+
+TEST(Health, JumpSpeedNaNAndStaticDriftAreDivergence) {
+  auto jump = straightLine(100);
+  for (size_t k = 50; k < jump.size(); ++k) jump[k].T_w_b.translation().y() += 2.0;  // 2 m jump
+  RunHealth h = assessHealth(jump, HealthInputs{}, HealthConfig{});
+  EXPECT_TRUE(h.diverged);
+  EXPECT_EQ(h.status, "diverged");
+  EXPECT_GT(h.max_speed_mps, 10.0);
+  EXPECT_GT(h.max_accel_mps2, 50.0);
+
+  auto nan = straightLine(10);
+  nan[5].T_w_b.translation().x() = std::numeric_limits<double>::quiet_NaN();
+  h = assessHealth(nan, HealthInputs{}, HealthConfig{});
+  EXPECT_TRUE(h.diverged);
+  EXPECT_EQ(h.nonfinite_poses, 1);
+
+  // The sensors said "standing still" for 30 frames, the estimate moved at 1 m/s.
+  HealthInputs drift;
+  drift.static_frames = 30;
+  drift.static_speed_violations = 30;
+  drift.max_static_speed = 1.1;
+  h = assessHealth(straightLine(100), drift, HealthConfig{});
+  EXPECT_TRUE(h.diverged);
+  ASSERT_EQ(h.reasons.size(), 1u);
+  EXPECT_NE(h.reasons[0].find("static"), std::string::npos) << h.reasons[0];
+
+  HealthInputs diverged_restart;
+  diverged_restart.failures = 1;
+  diverged_restart.failure_reasons = {"estimator diverged"};
+  EXPECT_TRUE(assessHealth(straightLine(100), diverged_restart, HealthConfig{}).diverged);
+}
+
+TEST(Health, RestartForTrackingLossIsAWarningAndGroundTruthIsReportedBeside) {
+  HealthInputs lost;
+  lost.failures = 1;
+  lost.failure_reasons = {"estimator lost"};
+  const auto traj = straightLine(100);
+  AteResult ate;
+  ate.matched = traj.size();
+  ate.gt_matched = traj;  // 4.95 m path
+  ate.trans_m.rmse = 0.5;
+  ate.trans_m.max = 1.0;
+  const RunHealth h = assessHealth(traj, lost, HealthConfig{}, &ate);
+  EXPECT_EQ(h.status, "warning");
+  EXPECT_FALSE(h.diverged);
+  ASSERT_TRUE(h.has_ground_truth);
+  EXPECT_NEAR(h.gt_path_m, 4.95, 1e-9);
+  EXPECT_NEAR(h.relative_ate, 0.5 / 4.95, 1e-9);
+  EXPECT_FALSE(h.ground_truth_ok);  // > 5% of the path
+}
+
+}  // namespace
+}  // namespace gvio
