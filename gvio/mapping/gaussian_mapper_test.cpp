@@ -20,8 +20,18 @@ namespace {
 
 namespace fs = std::filesystem;
 
+// Removes the simulated sequence when the test binary exits.
+struct RemoveAtExit {
+  std::string dir;
+  ~RemoveAtExit() {
+    std::error_code ec;
+    if (!dir.empty()) fs::remove_all(dir, ec);
+  }
+};
+
 // A clean 1.2 s room sequence with depth truth, simulated once for the whole binary.
 const std::string& cleanRoom() {
+  static RemoveAtExit cleanup;
   static const std::string dir = [] {
     const fs::path d = fs::temp_directory_path() /
                         ("gvio_mapping_test_room_" + std::to_string(::getpid()));  // per process: ctest -j
@@ -35,6 +45,7 @@ const std::string& cleanRoom() {
     o.noise_free = false;
     o.truth = true;
     o.threads = 2;
+    cleanup.dir = d.string();
     sim::simulate(o);
     return d.string();
   }();
