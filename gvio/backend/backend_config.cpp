@@ -36,6 +36,8 @@ void bindBackendConfig(ConfigSchema& s, BackendConfig* c) {
   s.add(p + "solver.initial_trust_region_radius", &c->initial_trust_region_radius,
         "first Levenberg-Marquardt trust-region radius (large: near Gauss-Newton steps)");
   s.add(p + "solver.max_time_s", &c->max_solver_time_s, "wall-time safety limit of one solve (s); max_iterations is the normal bound");
+  s.addChoice(p + "solver.engine", &c->solver_engine, {"gvio", "ceres"},
+              "window solver: gvio (structure-exploiting LM, window_solver.hpp) or ceres");
   s.addChoice(p + "solver.linear_solver", &c->linear_solver, {"dense_schur", "sparse_schur"},
               "Schur-complement linear solver (landmarks eliminated first)");
   s.add(p + "solver.num_threads", &c->num_threads, "Ceres threads");

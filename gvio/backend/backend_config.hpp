@@ -43,6 +43,10 @@ struct BackendConfig {
   // A safety net only: the solve is normally bounded by max_iterations. A tight wall-clock
   // limit makes results depend on machine load (0.05 s cost 4x in ATE on a loaded machine).
   double max_solver_time_s = 0.3;
+  // Which solver runs the window: "gvio" (WindowSolver: dense states, landmarks eliminated
+  // one by one, Ceres' LM rules; window_solver.hpp) or "ceres" (Ceres' DENSE/SPARSE_SCHUR,
+  // linear_solver below). Same minimum; gvio is not faster yet (docs/backend.md).
+  std::string solver_engine = "ceres";
   std::string linear_solver = "dense_schur";
   int num_threads = 1;
   std::string dense_backend = "eigen";  // dense factorization of the reduced camera system

@@ -1,5 +1,7 @@
 #include "gvio/backend/estimator.hpp"
 
+#include "gvio/backend/window_solver.hpp"
+
 #include <ceres/ceres.h>
 
 #include <algorithm>
@@ -482,8 +484,61 @@ void Estimator::buildProblem(ceres::Problem* problem, bool with_loss) {
   }
 }
 
+void Estimator::solveWindow() {
+  WindowSolver ws;
+  std::unordered_map<const double*, int> index;
+  for (auto& f : window_) {
+    index[f->pose.data()] = ws.addState(f->pose.data(), kPoseSize, pose_manifold_.get());
+    index[f->sb.data()] = ws.addState(f->sb.data(), kSpeedBiasSize);
+  }
+  std::vector<std::unique_ptr<ceres::CostFunction>> owned;
+  auto add = [&](ceres::CostFunction* cost, const ceres::LossFunction* loss,
+                 const std::vector<double*>& params) {
+    owned.emplace_back(cost);
+    std::vector<int> ids;
+    for (double* p : params) {
+      auto it = index.find(p);
+      if (it == index.end()) it = index.emplace(p, -1 - ws.addLandmark(p)).first;  // inv depth
+      ids.push_back(it->second);
+    }
+    ws.addResidual(cost, loss, ids);
+  };
+  if (prior_) add(prior_->makeCost(), nullptr, prior_->params());
+  for (size_t k = 1; k < window_.size(); ++k) {
+    FrameState* a = window_[k - 1].get();
+    FrameState* b = window_[k].get();
+    add(new ImuFactor(b->imu_from_prev, g_w_), nullptr,
+        {a->pose.data(), a->sb.data(), b->pose.data(), b->sb.data()});
+    add(new BiasRandomWalkFactor(imu_calib_.gyro_random_walk, imu_calib_.accel_random_walk,
+                                 b->imu_from_prev->dt()),
+        nullptr, {a->sb.data(), b->sb.data()});
+    if (cfg_.zupt_enabled && b->is_static)
+      add(new ZeroMotionFactor(cfg_.zupt_sigma_p, cfg_.zupt_sigma_rot, cfg_.zupt_sigma_v),
+          nullptr, {a->pose.data(), b->pose.data(), b->sb.data()});
+  }
+  for (auto& [id, lm] : landmarks_)
+    for (const auto& v : visualTerms(lm)) add(makeVisualCost(lm, v), loss_.get(), visualParams(lm, v));
+  WindowSolverOptions o;
+  o.max_iterations = cfg_.max_iterations;
+  o.function_tolerance = cfg_.function_tolerance;
+  o.initial_trust_region_radius = cfg_.initial_trust_region_radius;
+  o.max_time_s = cfg_.max_solver_time_s;
+  if (tight_solve_) {
+    o.function_tolerance = 1e-14;
+    o.parameter_tolerance = 1e-14;
+  }
+  const WindowSolverSummary s = ws.solve(o);
+  timers_.add("landmark_elimination", s.linear_solver_ms);
+  stats_.last_iterations = s.iterations;
+  stats_.last_final_cost = s.final_cost;
+}
+
 void Estimator::solve() {
   ScopedTimer timer(&timers_, "optimization");
+  if (cfg_.solver_engine == "gvio") {
+    solveWindow();
+    return;
+  }
   ceres::Problem::Options po;
   po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;

@@ -125,6 +125,7 @@ class Estimator {
   void addObservations(FrameState* f, const FrameObservations& obs);
   void createLandmarks(FrameState* f);
   void solve();
+  void solveWindow();  // solve() with WindowSolver (backend.solver.engine = gvio)
   void buildProblem(ceres::Problem* problem, bool with_loss);
   void rejectOutliers();
   void reintegrateIfNeeded();

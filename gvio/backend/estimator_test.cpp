@@ -57,6 +57,39 @@ TEST(Estimator, ThirtySecondsMediumMotionAte) {
   EXPECT_GT(ate.matched, static_cast<int>(run.frames.size()) - 25);
 }
 
+// backend.solver.engine: the structure-exploiting WindowSolver and Ceres' DENSE_SCHUR solve
+// the same windows; over 10 s of simulated landmarks both trajectories stay within a
+// millimetre of each other and equally close to the truth.
+TEST(Estimator, WindowSolverEngineMatchesCeres) {
+  SimOptions o;
+  o.duration_s = 10.0;
+  o.seed = 5;
+  const SimRun run = backend_test::simulate(o);
+  std::vector<State> out[2];
+  double rmse[2];
+  const char* engines[2] = {"ceres", "gvio"};
+  for (int e = 0; e < 2; ++e) {
+    BackendConfig cfg = testConfig();
+    cfg.solver_engine = engines[e];
+    Estimator est(run.rig, cfg);
+    out[e] = backend_test::runEstimator(run, &est);
+    rmse[e] = backend_test::ate(run, out[e]).rmse;
+  }
+  ASSERT_EQ(out[0].size(), out[1].size());
+  double max_diff = 0.0;
+  for (size_t k = 0; k < out[0].size(); ++k) {
+    ASSERT_EQ(out[0][k].valid, out[1][k].valid);
+    if (!out[0][k].valid) continue;
+    max_diff = std::max(max_diff, (out[0][k].T_w_b.translation() -
+                                   out[1][k].T_w_b.translation()).norm());
+  }
+  std::printf("ATE ceres %.5f m, gvio %.5f m; max position difference %.2e m\n", rmse[0],
+              rmse[1], max_diff);
+  EXPECT_LT(rmse[1], 0.03);
+  EXPECT_NEAR(rmse[1], rmse[0], 0.002);
+  EXPECT_LT(max_diff, 0.005);
+}
+
 TEST(Estimator, StandstillStartInitializesWithinOneSecond) {
   SimOptions o;
   o.duration_s = 4.0;

@@ -26,6 +26,7 @@ int WindowSolver::addState(double* x, int ambient, const ceres::Manifold* manifo
   if (manifold && manifold->AmbientSize() != ambient)
     throw std::invalid_argument("WindowSolver::addState: manifold size mismatch");
   State s{x, ambient, manifold ? manifold->TangentSize() : ambient, dim_, manifold};
+  if (s.tangent > 16) throw std::invalid_argument("WindowSolver::addState: more than 16 dims");
   dim_ += s.tangent;
   states_.push_back(s);
   return static_cast<int>(states_.size()) - 1;
@@ -125,7 +126,7 @@ double WindowSolver::linearize() {
       const int t = p >= 0 ? states_[p].tangent : 1;
       Eigen::Map<RowMat> J(out, m, t);
       if (p >= 0 && states_[p].manifold)
-        J.noalias() = scale * amb[k] * lift[p];
+        J.noalias() = scale * amb[k].lazyProduct(lift[p]);
       else
         J = scale * amb[k];
       out += static_cast<size_t>(m) * t;
@@ -183,7 +184,7 @@ WindowSolverSummary WindowSolver::solve(const WindowSolverOptions& opt) {
   // Per landmark: the state blocks it couples with (in first-seen order) and w_l per block.
   struct Coupling {
     int state;
-    Eigen::VectorXd w;
+    Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 16, 1> w;  // no heap: blocks <= 16 dims
   };
   std::vector<std::vector<Coupling>> couple(nl);
   std::vector<double> hll(nl), gl(nl);
@@ -231,7 +232,9 @@ WindowSolverSummary WindowSolver::solve(const WindowSolverOptions& opt) {
         if (pa < 0) continue;
         const State& sa = states_[pa];
         Eigen::Map<const RowMat> Ja(blocks[a], m, sa.tangent);
-        g.segment(sa.offset, sa.tangent).noalias() += Ja.transpose() * rv;
+        // Small blocks: coefficient-wise lazy products (Eigen's GEMM path costs more than the
+        // arithmetic at these sizes).
+        g.segment(sa.offset, sa.tangent).noalias() += Ja.transpose().lazyProduct(rv);
         // Lower triangle only (what the Cholesky reads): block (row >= column).
         for (size_t b = 0; b < np; ++b) {
           const int pb = r.params[b];
@@ -240,7 +243,7 @@ WindowSolverSummary WindowSolver::solve(const WindowSolverOptions& opt) {
           if (sa.offset < sb.offset) continue;
           Eigen::Map<const RowMat> Jb(blocks[b], m, sb.tangent);
           H.block(sa.offset, sb.offset, sa.tangent, sb.tangent).noalias() +=
-              Ja.transpose() * Jb;
+              Ja.transpose().lazyProduct(Jb);
         }
       }
       if (r.landmark >= 0) {
@@ -258,7 +261,7 @@ WindowSolverSummary WindowSolver::solve(const WindowSolverOptions& opt) {
             couple[l].push_back({pa, Eigen::VectorXd::Zero(states_[pa].tangent)});
             it = couple[l].end() - 1;
           }
-          it->w.noalias() += Ja.transpose() * Jl;
+          it->w.noalias() += Ja.transpose().lazyProduct(Jl);
         }
       }
     }
@@ -277,7 +280,7 @@ WindowSolverSummary WindowSolver::solve(const WindowSolverOptions& opt) {
           const State& sb = states_[b.state];
           if (sa.offset < sb.offset) continue;
           Hd.block(sa.offset, sb.offset, sa.tangent, sb.tangent).noalias() -=
-              a.w * b.w.transpose() * inv;
+              (inv * a.w).lazyProduct(b.w.transpose());
         }
       }
     }
@@ -300,17 +303,20 @@ WindowSolverSummary WindowSolver::solve(const WindowSolverOptions& opt) {
 
     double model_decrease = 0.0;
     if (step_ok) {
+      Eigen::VectorXd jd_buf;
       // Model: 1/2 |r + J d|^2 -> decrease = -(r.Jd + 1/2 |Jd|^2).
       for (const Residual& r : residuals_) {
         const int m = r.cost->num_residuals();
         Eigen::Map<const Eigen::VectorXd> rv(&res_[r.res_offset], m);
-        Eigen::VectorXd jd = Eigen::VectorXd::Zero(m);
+        if (jd_buf.size() < m) jd_buf.resize(m);
+        auto jd = jd_buf.head(m);
+        jd.setZero();
         const double* jp = &jac_[r.jac_offset];
         for (int p : r.params) {
           if (p >= 0) {
             const State& s = states_[p];
-            jd.noalias() += Eigen::Map<const RowMat>(jp, m, s.tangent) *
-                            dx.segment(s.offset, s.tangent);
+            jd.noalias() += Eigen::Map<const RowMat>(jp, m, s.tangent)
+                                .lazyProduct(dx.segment(s.offset, s.tangent));
             jp += static_cast<size_t>(m) * s.tangent;
           } else {
             jd += Eigen::Map<const Eigen::VectorXd>(jp, m) * dl[-1 - p];

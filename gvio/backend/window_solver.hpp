@@ -50,7 +50,8 @@ struct WindowSolverSummary {
 
 class WindowSolver {
  public:
-  // State block of `ambient` doubles at x (nullptr manifold: Euclidean). Returns its index.
+  // State block of `ambient` doubles at x (nullptr manifold: Euclidean; tangent <= 16).
+  // Returns its index.
   int addState(double* x, int ambient, const ceres::Manifold* manifold = nullptr);
   // Scalar landmark parameter at x. Returns its index.
   int addLandmark(double* x);
