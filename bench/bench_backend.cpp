@@ -23,11 +23,12 @@ const SimRun& benchRun() {
 }
 
 void runFrames(benchmark::State& state, const std::string& linear_solver, int max_iterations,
-               const std::string& dense_backend = "eigen") {
+               const std::string& dense_backend = "eigen", const std::string& engine = "ceres") {
   const SimRun& run = benchRun();
   gvio::BackendConfig cfg;
   cfg.dense_backend = dense_backend;
   cfg.linear_solver = linear_solver;
+  cfg.solver_engine = engine;
   cfg.max_iterations = max_iterations;
   cfg.max_solver_time_s = 10.0;  // iteration-limited, so the work per frame is load-independent
   gvio::Estimator est(run.rig, cfg);
@@ -79,6 +80,12 @@ void BM_WindowFrameSparseSchur(benchmark::State& state) {
   runFrames(state, "sparse_schur", static_cast<int>(state.range(0)));
 }
 
+// The own structure-exploiting solver (backend.solver.engine = gvio).
+void BM_WindowFrameGvioEngine(benchmark::State& state) {
+  runFrames(state, "dense_schur", static_cast<int>(state.range(0)), "eigen", "gvio");
+}
+
+BENCHMARK(BM_WindowFrameGvioEngine)->Arg(8)->Iterations(300)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_WindowFrameDenseSchur)->Arg(8)->Arg(4)->Iterations(300)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_WindowFrameDenseSchurLapack)->Arg(8)->Iterations(300)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_WindowFrameSparseSchur)->Arg(8)->Iterations(300)->Unit(benchmark::kMillisecond);

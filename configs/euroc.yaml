@@ -103,7 +103,7 @@ backend:
     function_tolerance: 0.0001  # stop when a step lowers the cost by less than this fraction of it (early stop)
     initial_trust_region_radius: 100000000.0  # first Levenberg-Marquardt trust-region radius (large: near Gauss-Newton steps)
     max_time_s: 0.3  # wall-time safety limit of one solve (s); max_iterations is the normal bound
-    engine: "ceres"  # window solver: gvio (structure-exploiting LM, window_solver.hpp) or ceres (gvio|ceres)
+    engine: "gvio"  # window solver: gvio (structure-exploiting LM, window_solver.hpp) or ceres (gvio|ceres)
     linear_solver: "dense_schur"  # Schur-complement linear solver (landmarks eliminated first) (dense_schur|sparse_schur)
     num_threads: 1  # Ceres threads
     dense_backend: "eigen"  # dense linear algebra of the reduced (Schur) system: Eigen or LAPACK/BLAS (eigen|lapack)

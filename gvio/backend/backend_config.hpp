@@ -45,8 +45,8 @@ struct BackendConfig {
   double max_solver_time_s = 0.3;
   // Which solver runs the window: "gvio" (WindowSolver: dense states, landmarks eliminated
   // one by one, Ceres' LM rules; window_solver.hpp) or "ceres" (Ceres' DENSE/SPARSE_SCHUR,
-  // linear_solver below). Same minimum; gvio is not faster yet (docs/backend.md).
-  std::string solver_engine = "ceres";
+  // linear_solver below). Same minimum and ATE; gvio is ~20% faster (docs/backend.md).
+  std::string solver_engine = "gvio";
   std::string linear_solver = "dense_schur";
   int num_threads = 1;
   std::string dense_backend = "eigen";  // dense factorization of the reduced camera system

@@ -188,7 +188,11 @@ WindowSolverSummary WindowSolver::solve(const WindowSolverOptions& opt) {
   };
   std::vector<std::vector<Coupling>> couple(nl);
   std::vector<double> hll(nl), gl(nl);
-  Eigen::MatrixXd H(n, n), Hd(n, n);
+  // The n x n matrices are reused across solves (one window solve per frame): allocating
+  // them afresh costs page faults on every solve.
+  static thread_local Eigen::MatrixXd H, Hd;
+  H.resize(n, n);
+  Hd.resize(n, n);
   Eigen::VectorXd g(n), dx(n);
   std::vector<double> dl(nl);
   std::vector<double> x0, l0;
@@ -198,14 +202,17 @@ WindowSolverSummary WindowSolver::solve(const WindowSolverOptions& opt) {
   sum.initial_cost = cost;
   sum.iterations = 1;
   double radius = opt.initial_trust_region_radius, decrease = 2.0;
-  bool relinearize = false;
+  bool relinearize = false, built = false;
   while (sum.iterations <= opt.max_iterations) {
     if (relinearize) {
       cost = linearize();
       relinearize = false;
+      built = false;
     }
-    // Normal equations of the states; landmark parts kept apart.
     const auto t_lin = std::chrono::steady_clock::now();
+    if (!built) {
+    built = true;
+    // Normal equations of the states; landmark parts kept apart (kept across rejected steps).
     H.setZero();
     g.setZero();
     for (size_t l = 0; l < nl; ++l) {
@@ -242,8 +249,17 @@ WindowSolverSummary WindowSolver::solve(const WindowSolverOptions& opt) {
           const State& sb = states_[pb];
           if (sa.offset < sb.offset) continue;
           Eigen::Map<const RowMat> Jb(blocks[b], m, sb.tangent);
-          H.block(sa.offset, sb.offset, sa.tangent, sb.tangent).noalias() +=
-              Ja.transpose().lazyProduct(Jb);
+          if (m == 2 && sa.tangent == 6 && sb.tangent == 6)  // the visual factors: fixed size
+            H.block<6, 6>(sa.offset, sb.offset).noalias() +=
+                Eigen::Map<const Eigen::Matrix<double, 2, 6, Eigen::RowMajor>>(blocks[a])
+                    .transpose() *
+                Eigen::Map<const Eigen::Matrix<double, 2, 6, Eigen::RowMajor>>(blocks[b]);
+          else if (m <= 12)
+            H.block(sa.offset, sb.offset, sa.tangent, sb.tangent).noalias() +=
+                Ja.transpose().lazyProduct(Jb);
+          else  // tall blocks (the marginalization prior): the GEMM kernel wins
+            H.block(sa.offset, sb.offset, sa.tangent, sb.tangent).noalias() +=
+                Ja.transpose() * Jb;
         }
       }
       if (r.landmark >= 0) {
@@ -265,7 +281,8 @@ WindowSolverSummary WindowSolver::solve(const WindowSolverOptions& opt) {
         }
       }
     }
-    // LM damping, landmark elimination, Cholesky.
+    }  // built
+    // LM damping, landmark elimination, Cholesky (in place).
     Hd = H;
     for (int i = 0; i < n; ++i) Hd(i, i) += lmDiagonal(H(i, i)) / radius;
     Eigen::VectorXd gs = g;
@@ -279,12 +296,16 @@ WindowSolverSummary WindowSolver::solve(const WindowSolverOptions& opt) {
         for (const Coupling& b : couple[l]) {
           const State& sb = states_[b.state];
           if (sa.offset < sb.offset) continue;
-          Hd.block(sa.offset, sb.offset, sa.tangent, sb.tangent).noalias() -=
-              (inv * a.w).lazyProduct(b.w.transpose());
+          if (sa.tangent == 6 && sb.tangent == 6)
+            Hd.block<6, 6>(sa.offset, sb.offset).noalias() -=
+                (inv * a.w.head<6>()) * b.w.head<6>().transpose();
+          else
+            Hd.block(sa.offset, sb.offset, sa.tangent, sb.tangent).noalias() -=
+                (inv * a.w).lazyProduct(b.w.transpose());
         }
       }
     }
-    Eigen::LLT<Eigen::MatrixXd> llt(Hd);
+    Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> llt(Hd);
     bool step_ok = llt.info() == Eigen::Success;
     if (step_ok) {
       dx = -llt.solve(gs);
@@ -344,6 +365,15 @@ WindowSolverSummary WindowSolver::solve(const WindowSolverOptions& opt) {
       new_cost = this->cost();
     }
     const double rho = step_ok ? (cost - new_cost) / model_decrease : -1.0;
+    if (step_ok && std::isfinite(new_cost) &&
+        std::abs(cost - new_cost) <= opt.function_tolerance * cost) {
+      // As Ceres: a candidate that changes the cost by less than the tolerance ends the
+      // solve (kept when it is no worse).
+      if (new_cost > cost) restore(x0, l0);
+      else cost = new_cost, ++sum.successful_steps;
+      sum.converged = true;
+      break;
+    }
     if (step_ok && std::isfinite(new_cost) && rho > opt.min_relative_decrease) {
       ++sum.successful_steps;
       const double change = cost - new_cost;
