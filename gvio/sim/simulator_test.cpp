@@ -58,6 +58,7 @@ struct CleanRun {
     o.truth = true;
     summary = simulate(o);
   }
+  ~CleanRun() { fs::remove_all(dir); }  // the static instance cleans up when the binary exits
 };
 CleanRun& cleanRun() {
   static CleanRun r;
