@@ -457,52 +457,7 @@ std::vector<double*> Estimator::visualParams(Landmark& lm, const VisualTerm& v) 
   return {lm.host->pose.data(), v.target->pose.data(), &lm.inv_depth};
 }
 
-void Estimator::buildProblem(ceres::Problem* problem, bool with_loss) {
-  for (auto& f : window_) {
-    problem->AddParameterBlock(f->pose.data(), kPoseSize, pose_manifold_.get());
-    problem->AddParameterBlock(f->sb.data(), kSpeedBiasSize);
-  }
-  if (prior_) problem->AddResidualBlock(prior_->makeCost(), nullptr, prior_->params());
-  for (size_t k = 1; k < window_.size(); ++k) {
-    FrameState* a = window_[k - 1].get();
-    FrameState* b = window_[k].get();
-    problem->AddResidualBlock(new ImuFactor(b->imu_from_prev, g_w_), nullptr, a->pose.data(),
-                              a->sb.data(), b->pose.data(), b->sb.data());
-    problem->AddResidualBlock(new BiasRandomWalkFactor(imu_calib_.gyro_random_walk,
-                                                       imu_calib_.accel_random_walk,
-                                                       b->imu_from_prev->dt()),
-                              nullptr, a->sb.data(), b->sb.data());
-    if (cfg_.zupt_enabled && b->is_static)
-      problem->AddResidualBlock(
-          new ZeroMotionFactor(cfg_.zupt_sigma_p, cfg_.zupt_sigma_rot, cfg_.zupt_sigma_v),
-          nullptr, a->pose.data(), b->pose.data(), b->sb.data());
-  }
-  for (auto& [id, lm] : landmarks_) {
-    for (const auto& v : visualTerms(lm))
-      problem->AddResidualBlock(makeVisualCost(lm, v), with_loss ? loss_.get() : nullptr,
-                                visualParams(lm, v));
-  }
-}
-
-void Estimator::solveWindow() {
-  WindowSolver ws;
-  std::unordered_map<const double*, int> index;
-  for (auto& f : window_) {
-    index[f->pose.data()] = ws.addState(f->pose.data(), kPoseSize, pose_manifold_.get());
-    index[f->sb.data()] = ws.addState(f->sb.data(), kSpeedBiasSize);
-  }
-  std::vector<std::unique_ptr<ceres::CostFunction>> owned;
-  auto add = [&](ceres::CostFunction* cost, const ceres::LossFunction* loss,
-                 const std::vector<double*>& params) {
-    owned.emplace_back(cost);
-    std::vector<int> ids;
-    for (double* p : params) {
-      auto it = index.find(p);
-      if (it == index.end()) it = index.emplace(p, -1 - ws.addLandmark(p)).first;  // inv depth
-      ids.push_back(it->second);
-    }
-    ws.addResidual(cost, loss, ids);
-  };
+void Estimator::forEachResidual(bool with_loss, const ResidualSink& add) {
   if (prior_) add(prior_->makeCost(), nullptr, prior_->params());
   for (size_t k = 1; k < window_.size(); ++k) {
     FrameState* a = window_[k - 1].get();
@@ -517,7 +472,40 @@ void Estimator::solveWindow() {
           nullptr, {a->pose.data(), b->pose.data(), b->sb.data()});
   }
   for (auto& [id, lm] : landmarks_)
-    for (const auto& v : visualTerms(lm)) add(makeVisualCost(lm, v), loss_.get(), visualParams(lm, v));
+    for (const auto& v : visualTerms(lm))
+      add(makeVisualCost(lm, v), with_loss ? loss_.get() : nullptr, visualParams(lm, v));
+}
+
+void Estimator::buildProblem(ceres::Problem* problem, bool with_loss) {
+  for (auto& f : window_) {
+    problem->AddParameterBlock(f->pose.data(), kPoseSize, pose_manifold_.get());
+    problem->AddParameterBlock(f->sb.data(), kSpeedBiasSize);
+  }
+  forEachResidual(with_loss, [&](ceres::CostFunction* cost, ceres::LossFunction* loss,
+                                 const std::vector<double*>& params) {
+    problem->AddResidualBlock(cost, loss, params);
+  });
+}
+
+void Estimator::solveWindow() {
+  WindowSolver ws;
+  std::unordered_map<const double*, int> index;
+  for (auto& f : window_) {
+    index[f->pose.data()] = ws.addState(f->pose.data(), kPoseSize, pose_manifold_.get());
+    index[f->sb.data()] = ws.addState(f->sb.data(), kSpeedBiasSize);
+  }
+  std::vector<std::unique_ptr<ceres::CostFunction>> owned;
+  forEachResidual(true, [&](ceres::CostFunction* cost, ceres::LossFunction* loss,
+                            const std::vector<double*>& params) {
+    owned.emplace_back(cost);
+    std::vector<int> ids;
+    for (double* p : params) {
+      auto it = index.find(p);
+      if (it == index.end()) it = index.emplace(p, -1 - ws.addLandmark(p)).first;  // inv depth
+      ids.push_back(it->second);
+    }
+    ws.addResidual(cost, loss, ids);
+  });
   WindowSolverOptions o;
   o.max_iterations = cfg_.max_iterations;
   o.function_tolerance = cfg_.function_tolerance;

@@ -14,6 +14,7 @@
 // Sequential use: addImu() for every sample up to a frame's time, then addFrame().
 #include <array>
 #include <deque>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -126,6 +127,12 @@ class Estimator {
   void createLandmarks(FrameState* f);
   void solve();
   void solveWindow();  // solve() with WindowSolver (backend.solver.engine = gvio)
+  // Every residual block of the window (prior, IMU, bias walk, zero motion, visual), handed to
+  // `add` with its loss (nullptr unless with_loss, visual only) and parameter blocks; `add`
+  // takes ownership of the cost. One list for both solver engines.
+  using ResidualSink = std::function<void(ceres::CostFunction*, ceres::LossFunction*,
+                                          const std::vector<double*>&)>;
+  void forEachResidual(bool with_loss, const ResidualSink& add);
   void buildProblem(ceres::Problem* problem, bool with_loss);
   void rejectOutliers();
   void reintegrateIfNeeded();

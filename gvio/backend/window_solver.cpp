@@ -176,18 +176,86 @@ void WindowSolver::restore(const std::vector<double>& state_x, const std::vector
   for (size_t l = 0; l < landmarks_.size(); ++l) *landmarks_[l] = lm_x[l];
 }
 
+// Normal equations of the states (lower triangle of H, and g) and, per landmark, h_ll, g_l
+// and its couplings w_l, from the stored residuals and Jacobians.
+void WindowSolver::buildNormalEquations(Eigen::MatrixXd* H, Eigen::VectorXd* g) {
+  const size_t nl = landmarks_.size();
+  couple_.resize(nl);
+  hll_.assign(nl, 0.0);
+  gl_.assign(nl, 0.0);
+  for (auto& c : couple_) c.clear();
+  std::vector<const double*> blocks;
+  H->setZero();
+  g->setZero();
+  for (const Residual& r : residuals_) {
+    const int m = r.cost->num_residuals();
+    Eigen::Map<const Eigen::VectorXd> rv(&res_[r.res_offset], m);
+    const double* jp = &jac_[r.jac_offset];
+    // Block views in parameter order.
+    const size_t np = r.params.size();
+    blocks.resize(np);
+    const double* jl = nullptr;
+    for (size_t k = 0; k < np; ++k) {
+      const int p = r.params[k];
+      blocks[k] = jp;
+      const int t = p >= 0 ? states_[p].tangent : 1;
+      if (p < 0) jl = jp;
+      jp += static_cast<size_t>(m) * t;
+    }
+    for (size_t a = 0; a < np; ++a) {
+      const int pa = r.params[a];
+      if (pa < 0) continue;
+      const State& sa = states_[pa];
+      Eigen::Map<const RowMat> Ja(blocks[a], m, sa.tangent);
+      // Small blocks: coefficient-wise lazy products (Eigen's GEMM path costs more than the
+      // arithmetic at these sizes).
+      g->segment(sa.offset, sa.tangent).noalias() += Ja.transpose().lazyProduct(rv);
+      // Lower triangle only (what the Cholesky reads): block (row >= column).
+      for (size_t b = 0; b < np; ++b) {
+        const int pb = r.params[b];
+        if (pb < 0) continue;
+        const State& sb = states_[pb];
+        if (sa.offset < sb.offset) continue;
+        Eigen::Map<const RowMat> Jb(blocks[b], m, sb.tangent);
+        if (m == 2 && sa.tangent == 6 && sb.tangent == 6)  // the visual factors: fixed size
+          H->block<6, 6>(sa.offset, sb.offset).noalias() +=
+              Eigen::Map<const Eigen::Matrix<double, 2, 6, Eigen::RowMajor>>(blocks[a])
+                  .transpose() *
+              Eigen::Map<const Eigen::Matrix<double, 2, 6, Eigen::RowMajor>>(blocks[b]);
+        else if (m <= 12)
+          H->block(sa.offset, sb.offset, sa.tangent, sb.tangent).noalias() +=
+              Ja.transpose().lazyProduct(Jb);
+        else  // tall blocks (the marginalization prior): the GEMM kernel wins
+          H->block(sa.offset, sb.offset, sa.tangent, sb.tangent).noalias() +=
+              Ja.transpose() * Jb;
+      }
+    }
+    if (r.landmark >= 0) {
+      const int l = r.landmark;
+      Eigen::Map<const Eigen::VectorXd> Jl(jl, m);
+      hll_[l] += Jl.squaredNorm();
+      gl_[l] += Jl.dot(rv);
+      for (size_t a = 0; a < np; ++a) {
+        const int pa = r.params[a];
+        if (pa < 0) continue;
+        Eigen::Map<const RowMat> Ja(blocks[a], m, states_[pa].tangent);
+        auto it = std::find_if(couple_[l].begin(), couple_[l].end(),
+                               [&](const Coupling& c) { return c.state == pa; });
+        if (it == couple_[l].end()) {
+          couple_[l].push_back({pa, Eigen::VectorXd::Zero(states_[pa].tangent)});
+          it = couple_[l].end() - 1;
+        }
+        it->w.noalias() += Ja.transpose().lazyProduct(Jl);
+      }
+    }
+  }
+}
+
 WindowSolverSummary WindowSolver::solve(const WindowSolverOptions& opt) {
   const auto t_start = std::chrono::steady_clock::now();
   WindowSolverSummary sum;
   const int n = dim_;
   const size_t nl = landmarks_.size();
-  // Per landmark: the state blocks it couples with (in first-seen order) and w_l per block.
-  struct Coupling {
-    int state;
-    Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 16, 1> w;  // no heap: blocks <= 16 dims
-  };
-  std::vector<std::vector<Coupling>> couple(nl);
-  std::vector<double> hll(nl), gl(nl);
   // The n x n matrices are reused across solves (one window solve per frame): allocating
   // them afresh costs page faults on every solve.
   static thread_local Eigen::MatrixXd H, Hd;
@@ -197,7 +265,6 @@ WindowSolverSummary WindowSolver::solve(const WindowSolverOptions& opt) {
   std::vector<double> dl(nl);
   std::vector<double> x0, l0;
 
-  std::vector<const double*> blocks;
   double cost = linearize();
   sum.initial_cost = cost;
   sum.iterations = 1;
@@ -211,89 +278,22 @@ WindowSolverSummary WindowSolver::solve(const WindowSolverOptions& opt) {
     }
     const auto t_lin = std::chrono::steady_clock::now();
     if (!built) {
-    built = true;
-    // Normal equations of the states; landmark parts kept apart (kept across rejected steps).
-    H.setZero();
-    g.setZero();
-    for (size_t l = 0; l < nl; ++l) {
-      couple[l].clear();
-      hll[l] = gl[l] = 0.0;
+      // Kept across rejected steps: only the damping changes.
+      buildNormalEquations(&H, &g);
+      built = true;
     }
-    for (const Residual& r : residuals_) {
-      const int m = r.cost->num_residuals();
-      Eigen::Map<const Eigen::VectorXd> rv(&res_[r.res_offset], m);
-      const double* jp = &jac_[r.jac_offset];
-      // Block views in parameter order.
-      const size_t np = r.params.size();
-      blocks.resize(np);
-      const double* jl = nullptr;
-      for (size_t k = 0; k < np; ++k) {
-        const int p = r.params[k];
-        blocks[k] = jp;
-        const int t = p >= 0 ? states_[p].tangent : 1;
-        if (p < 0) jl = jp;
-        jp += static_cast<size_t>(m) * t;
-      }
-      for (size_t a = 0; a < np; ++a) {
-        const int pa = r.params[a];
-        if (pa < 0) continue;
-        const State& sa = states_[pa];
-        Eigen::Map<const RowMat> Ja(blocks[a], m, sa.tangent);
-        // Small blocks: coefficient-wise lazy products (Eigen's GEMM path costs more than the
-        // arithmetic at these sizes).
-        g.segment(sa.offset, sa.tangent).noalias() += Ja.transpose().lazyProduct(rv);
-        // Lower triangle only (what the Cholesky reads): block (row >= column).
-        for (size_t b = 0; b < np; ++b) {
-          const int pb = r.params[b];
-          if (pb < 0) continue;
-          const State& sb = states_[pb];
-          if (sa.offset < sb.offset) continue;
-          Eigen::Map<const RowMat> Jb(blocks[b], m, sb.tangent);
-          if (m == 2 && sa.tangent == 6 && sb.tangent == 6)  // the visual factors: fixed size
-            H.block<6, 6>(sa.offset, sb.offset).noalias() +=
-                Eigen::Map<const Eigen::Matrix<double, 2, 6, Eigen::RowMajor>>(blocks[a])
-                    .transpose() *
-                Eigen::Map<const Eigen::Matrix<double, 2, 6, Eigen::RowMajor>>(blocks[b]);
-          else if (m <= 12)
-            H.block(sa.offset, sb.offset, sa.tangent, sb.tangent).noalias() +=
-                Ja.transpose().lazyProduct(Jb);
-          else  // tall blocks (the marginalization prior): the GEMM kernel wins
-            H.block(sa.offset, sb.offset, sa.tangent, sb.tangent).noalias() +=
-                Ja.transpose() * Jb;
-        }
-      }
-      if (r.landmark >= 0) {
-        const int l = r.landmark;
-        Eigen::Map<const Eigen::VectorXd> Jl(jl, m);
-        hll[l] += Jl.squaredNorm();
-        gl[l] += Jl.dot(rv);
-        for (size_t a = 0; a < np; ++a) {
-          const int pa = r.params[a];
-          if (pa < 0) continue;
-          Eigen::Map<const RowMat> Ja(blocks[a], m, states_[pa].tangent);
-          auto it = std::find_if(couple[l].begin(), couple[l].end(),
-                                 [&](const Coupling& c) { return c.state == pa; });
-          if (it == couple[l].end()) {
-            couple[l].push_back({pa, Eigen::VectorXd::Zero(states_[pa].tangent)});
-            it = couple[l].end() - 1;
-          }
-          it->w.noalias() += Ja.transpose().lazyProduct(Jl);
-        }
-      }
-    }
-    }  // built
     // LM damping, landmark elimination, Cholesky (in place).
     Hd = H;
     for (int i = 0; i < n; ++i) Hd(i, i) += lmDiagonal(H(i, i)) / radius;
     Eigen::VectorXd gs = g;
     std::vector<double> hd(nl);
     for (size_t l = 0; l < nl; ++l) {
-      hd[l] = hll[l] + lmDiagonal(hll[l]) / radius;
+      hd[l] = hll_[l] + lmDiagonal(hll_[l]) / radius;
       const double inv = 1.0 / hd[l];
-      for (const Coupling& a : couple[l]) {
+      for (const Coupling& a : couple_[l]) {
         const State& sa = states_[a.state];
-        gs.segment(sa.offset, sa.tangent).noalias() -= a.w * (gl[l] * inv);
-        for (const Coupling& b : couple[l]) {
+        gs.segment(sa.offset, sa.tangent).noalias() -= a.w * (gl_[l] * inv);
+        for (const Coupling& b : couple_[l]) {
           const State& sb = states_[b.state];
           if (sa.offset < sb.offset) continue;
           if (sa.tangent == 6 && sb.tangent == 6)
@@ -313,8 +313,8 @@ WindowSolverSummary WindowSolver::solve(const WindowSolverOptions& opt) {
     }
     if (step_ok) {
       for (size_t l = 0; l < nl; ++l) {
-        double s = gl[l];
-        for (const Coupling& a : couple[l])
+        double s = gl_[l];
+        for (const Coupling& a : couple_[l])
           s += a.w.dot(dx.segment(states_[a.state].offset, states_[a.state].tangent));
         dl[l] = -s / hd[l];
       }

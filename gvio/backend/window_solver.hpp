@@ -85,11 +85,20 @@ class WindowSolver {
   void snapshot(std::vector<double>* state_x, std::vector<double>* lm_x) const;
   void restore(const std::vector<double>& state_x, const std::vector<double>& lm_x);
 
+  // Per landmark: a state block it shares residuals with and w_l = sum J_state^T J_l there.
+  struct Coupling {
+    int state;
+    Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 16, 1> w;  // no heap: blocks <= 16 dims
+  };
+  void buildNormalEquations(Eigen::MatrixXd* H, Eigen::VectorXd* g);
+
   std::vector<State> states_;
   std::vector<double*> landmarks_;
   std::vector<Residual> residuals_;
   int dim_ = 0;  // total state tangent size
   std::vector<double> jac_, res_;
+  std::vector<std::vector<Coupling>> couple_;  // per landmark, in first-seen order
+  std::vector<double> hll_, gl_;                // per landmark: J_l^T J_l, J_l^T r
 };
 
 }  // namespace gvio

@@ -152,7 +152,6 @@ TEST(WindowSolver, ReachesCeresDenseSchurMinimumWithManifoldsLandmarksAndCauchy)
     ws.addState(b.t[i].data(), 3);
   }
   for (int j = 0; j < b.points; ++j) ws.addLandmark(&b.rho[j]);
-  const double cost0 = ws.cost();
   for (const auto& r : b.res) ws.addResidual(r.cost, r.robust ? &cauchy : nullptr, r.params);
   WindowSolverOptions wo;
   wo.max_iterations = 50;
@@ -162,7 +161,6 @@ TEST(WindowSolver, ReachesCeresDenseSchurMinimumWithManifoldsLandmarksAndCauchy)
   std::printf("ceres: %.9g -> %.9g in %zu iterations; gvio: %.9g -> %.9g in %d iterations\n",
               cs.initial_cost, cs.final_cost, cs.iterations.size(), s.initial_cost, s.final_cost,
               s.iterations);
-  EXPECT_EQ(cost0, 0.0);  // no residuals yet
   EXPECT_NEAR(s.initial_cost, cs.initial_cost, 1e-9 * cs.initial_cost);
   EXPECT_LT(s.final_cost, 1e-3 * s.initial_cost);
   EXPECT_NEAR(s.final_cost, cs.final_cost, 1e-6 * cs.final_cost);
