@@ -1,5 +1,6 @@
 #include "gvio/sim/simulator.hpp"
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cstdio>
@@ -19,6 +20,27 @@
 
 namespace gvio::sim {
 namespace fs = std::filesystem;
+std::vector<ImuSample> readImuCsv(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error(path + ": cannot open IMU file (--imu-from)");
+  std::vector<ImuSample> out;
+  std::string line;
+  size_t line_no = 0;
+  while (std::getline(in, line)) {
+    ++line_no;
+    if (line.empty() || line[0] == '#') continue;
+    std::replace(line.begin(), line.end(), ',', ' ');
+    std::istringstream ss(line);
+    ImuSample s;
+    if (!(ss >> s.t >> s.gyro.x() >> s.gyro.y() >> s.gyro.z() >> s.accel.x() >> s.accel.y() >>
+          s.accel.z())) {
+      throw std::runtime_error(path + ":" + std::to_string(line_no) + ": malformed row");
+    }
+    out.push_back(s);
+  }
+  return out;
+}
+
 namespace {
 
 double secondsSince(std::chrono::steady_clock::time_point t0) {
@@ -35,23 +57,9 @@ std::ofstream openOut(const fs::path& p) {
 std::vector<ImuSample> readRealImu(const std::string& dataset, TimeNs t0, TimeNs t1) {
   fs::path p = fs::path(dataset) / "mav0" / "imu0" / "data.csv";
   if (!fs::exists(p)) p = fs::path(dataset) / "imu0" / "data.csv";
-  std::ifstream in(p);
-  if (!in) throw std::runtime_error(p.string() + ": cannot open IMU file (--imu-from)");
   std::vector<ImuSample> out;
-  std::string line;
-  size_t line_no = 0;
-  while (std::getline(in, line)) {
-    ++line_no;
-    if (line.empty() || line[0] == '#') continue;
-    std::replace(line.begin(), line.end(), ',', ' ');
-    std::istringstream ss(line);
-    ImuSample s;
-    if (!(ss >> s.t >> s.gyro.x() >> s.gyro.y() >> s.gyro.z() >> s.accel.x() >> s.accel.y() >>
-          s.accel.z())) {
-      throw std::runtime_error(p.string() + ":" + std::to_string(line_no) + ": malformed row");
-    }
+  for (const ImuSample& s : readImuCsv(p.string()))
     if (s.t >= t0 && s.t <= t1) out.push_back(s);
-  }
   if (out.empty()) {
     throw std::runtime_error(p.string() + ": no IMU samples within the simulated time range (" +
                              formatTimeSec(t0) + " .. " + formatTimeSec(t1) +

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "gvio/core/calibration.hpp"
+#include "gvio/io/dataset.hpp"
 #include "gvio/sim/degradations.hpp"
 #include "gvio/sim/trajectory.hpp"
 #include "gvio/sim/world.hpp"
@@ -47,6 +48,10 @@ struct SimSummary {
   std::string world;
   TrajectoryStats motion;
 };
+
+// Every row of an EuRoC imu0/data.csv (t ns, gyro rad/s, accel m/s^2), as --imu-from reads
+// it. Throws std::runtime_error naming the file (and line) when unreadable or malformed.
+std::vector<ImuSample> readImuCsv(const std::string& path);
 
 // Throws std::runtime_error (naming the file) on unreadable input or unwritable output. The
 // CSV indexes are written last, so an interrupted run does not look like a whole dataset.

@@ -243,26 +243,10 @@ TEST(Simulate, RendersAlongARecordedEurocTrajectory) {
 // --imu-from: the recorded IMU rows are copied as they are (same clock as --trajectory), and
 // they agree with the IMU synthesized from the fitted trajectory up to the sensor's bias,
 // noise and vibration. A wrong time base, frame or gravity sign would not.
-std::vector<ImuSample> readImuCsv(const fs::path& p) {
-  std::ifstream in(p);
-  std::vector<ImuSample> out;
-  std::string line;
-  while (std::getline(in, line)) {
-    if (line.empty() || line[0] == '#') continue;
-    std::replace(line.begin(), line.end(), ',', ' ');
-    std::istringstream ss(line);
-    ImuSample s;
-    ss >> s.t >> s.gyro.x() >> s.gyro.y() >> s.gyro.z() >> s.accel.x() >> s.accel.y() >>
-        s.accel.z();
-    out.push_back(s);
-  }
-  return out;
-}
-
 TEST(Simulate, RealImuFromARecordedDatasetIsCopiedAndAgreesWithTheTrajectory) {
   const std::string dataset = std::string(GVIO_SHARED_DIR) + "/fixtures/euroc/V1_01_static95";
   const std::string gt_file = std::string(GVIO_SHARED_DIR) + "/fixtures/euroc-gt/V1_01_easy.txt";
-  const std::vector<ImuSample> real = readImuCsv(fs::path(dataset) / "mav0/imu0/data.csv");
+  const std::vector<ImuSample> real = readImuCsv(dataset + "/mav0/imu0/data.csv");
   ASSERT_GT(real.size(), 20000u);
 
   SimOptions o;
@@ -273,7 +257,7 @@ TEST(Simulate, RealImuFromARecordedDatasetIsCopiedAndAgreesWithTheTrajectory) {
   o.supersample = 1;
   simulate(o);
   const fs::path mav0 = fs::path(o.out_dir) / "mav0";
-  const std::vector<ImuSample> copied = readImuCsv(mav0 / "imu0/data.csv");
+  const std::vector<ImuSample> copied = readImuCsv((mav0 / "imu0/data.csv").string());
   ASSERT_FALSE(copied.empty());
   auto first = std::find_if(real.begin(), real.end(),
                             [&](const ImuSample& s) { return s.t == copied.front().t; });
