@@ -3,8 +3,11 @@
 #include <exception>
 
 #include "apps/commands.hpp"
+#include "gvio/core/memory.hpp"
 
 int main(int argc, char** argv) {
+  // Frame-rate loops reuse their large buffers instead of page-faulting fresh ones.
+  gvio::keepFreedMemoryForReuse();
   CLI::App app{"gvio: geometry-verified stereo visual-inertial odometry"};
   app.require_subcommand(1);
   gvio::cli::ExitCode rc;

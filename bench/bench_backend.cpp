@@ -92,4 +92,4 @@ BENCHMARK(BM_WindowFrameSparseSchur)->Arg(8)->Iterations(300)->Unit(benchmark::k
 
 }  // namespace
 
-BENCHMARK_MAIN();
+#include "bench/bench_main.inc"

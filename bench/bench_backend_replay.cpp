@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "gvio/backend/estimator.hpp"
+#include "gvio/core/memory.hpp"
 #include "gvio/eval/ate.hpp"
 #include "gvio/frontend/frontend.hpp"
 #include "gvio/io/euroc_reader.hpp"
@@ -147,6 +148,7 @@ double threadCpuMs() {
 }  // namespace
 
 int main(int argc, char** argv) {
+  gvio::keepFreedMemoryForReuse();
   std::string dataset, cache, preset, states_path;
   std::vector<std::string> sets;
   for (int i = 1; i < argc; ++i) {

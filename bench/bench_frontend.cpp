@@ -177,4 +177,4 @@ BENCHMARK(BM_KltTrack)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 
-BENCHMARK_MAIN();
+#include "bench/bench_main.inc"

@@ -135,4 +135,4 @@ BENCHMARK(BM_RefineStep)
 
 }  // namespace
 
-BENCHMARK_MAIN();
+#include "bench/bench_main.inc"

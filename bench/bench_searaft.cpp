@@ -48,7 +48,7 @@ void BM_Searaft(benchmark::State& st) {
   if (const char* t = std::getenv("GVIO_BENCH_THREADS")) o.threads = std::atoi(t);
   gvio::searaft::FlowEngine e(net(), o);
   const cv::Mat a = image(0), b = image(1);
-  double parts[4] = {0, 0, 0, 0};
+  double parts[5] = {0, 0, 0, 0, 0};
   for (auto _ : st) {
     st.PauseTiming();
     e.clearCache();
@@ -58,12 +58,14 @@ void BM_Searaft(benchmark::State& st) {
     const auto& t = e.lastTiming();
     parts[0] += t.context, parts[1] += t.features, parts[2] += t.lookup + t.pyramid,
         parts[3] += t.update + t.heads + t.upsample;
+    parts[4] += e.lastPrePostMs();
   }
   const double n = static_cast<double>(st.iterations());
   st.counters["context_ms"] = parts[0] / n;
   st.counters["features_ms"] = parts[1] / n;
   st.counters["corr_ms"] = parts[2] / n;
   st.counters["update_heads_up_ms"] = parts[3] / n;
+  st.counters["prepost_ms"] = parts[4] / n;
   st.counters["threads"] = at::get_num_threads();
   st.SetLabel(std::to_string(a.cols) + "x" + std::to_string(a.rows) +
               (temporal ? " temporal" : " stereo"));
@@ -80,4 +82,4 @@ BENCHMARK(BM_Searaft)
 
 }  // namespace
 
-BENCHMARK_MAIN();
+#include "bench/bench_main.inc"

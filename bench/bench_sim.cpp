@@ -76,4 +76,4 @@ BENCHMARK(BM_WriteSequence)->Unit(benchmark::kSecond)->Iterations(1);
 
 }  // namespace
 
-BENCHMARK_MAIN();
+#include "bench/bench_main.inc"

@@ -1,5 +1,7 @@
 #include "gvio/learned/searaft_model.hpp"
 
+#include "gvio/learned/tensor_allocator.hpp"
+
 #include <ATen/Parallel.h>
 
 #include <algorithm>
@@ -66,6 +68,8 @@ std::string shapeStr(const std::vector<int64_t>& s) {
 }  // namespace
 
 Network::Network(const ModelConfig& cfg) : cfg_(cfg) {
+  // Reuse activation memory across passes instead of page-faulting fresh maps each time.
+  installTensorAllocator();
   auto conv = [](Conv* c, int stride, int pad, int groups = 1) {
     c->stride = stride, c->pad = pad, c->groups = groups;
   };
