@@ -41,7 +41,7 @@ std::string defaultPreset(const std::string& dataset) {
   // The simulator leaves a README.md naming itself beside mav0/ (or beside its bag).
   bool simulated = false;
   const fs::path folder = fs::is_regular_file(dataset) ? fs::path(dataset).parent_path() : fs::path(dataset);
-  for (const fs::path p : {folder / "README.md", folder / ".." / "README.md"}) {
+  for (const fs::path& p : {folder / "README.md", folder / ".." / "README.md"}) {
     std::ifstream in(p);
     std::string first;
     if (in && std::getline(in, first) && first.find("gvio sim") != std::string::npos) simulated = true;

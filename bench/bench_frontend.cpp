@@ -98,6 +98,12 @@ FrontendConfig kltConfig() {
 
 // The 5 ms target: detect + temporal KLT on both streams + KLT stereo + verify.
 void BM_FrontendKlt(benchmark::State& s) { runFrontend(s, kltConfig()); }
+// The same with OpenCV's Lucas-Kanade kernel instead of gvio's.
+void BM_FrontendKltOpenCv(benchmark::State& s) {
+  FrontendConfig cfg = kltConfig();
+  cfg.klt.impl = "opencv";
+  runFrontend(s, cfg);
+}
 // KLT temporal + DIS stereo (the default without learned weights).
 void BM_FrontendDense(benchmark::State& s) { runFrontend(s, FrontendConfig{}); }
 void BM_FrontendDenseFast(benchmark::State& s) {
@@ -157,6 +163,7 @@ void BM_KltTrack(benchmark::State& state) {
 }
 
 BENCHMARK(BM_FrontendKlt)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_FrontendKltOpenCv)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_FrontendKlt300)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_FrontendKltBudget)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_FrontendDense)->Unit(benchmark::kMillisecond);
@@ -170,6 +177,13 @@ BENCHMARK(BM_FrontendKltWin)
     ->Args({11, 10, 30, 50, 3, 15})
     ->Args({9, 10, 30, 50, 3, 21})
     ->Args({9, 10, 30, 50, 3, 15})
+    ->Args({9, 5, 30, 50, 3, 21})
+    ->Args({9, 10, 100, 50, 3, 21})
+    ->Args({9, 10, 30, 50, 2, 21})
+    ->Args({7, 10, 30, 50, 3, 21})
+    ->Args({8, 10, 30, 50, 3, 16})
+    ->Args({8, 10, 30, 50, 3, 24})
+    ->Args({8, 10, 30, 50, 3, 21})
     ->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Pyramid)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_DetectEmpty)->Unit(benchmark::kMillisecond);

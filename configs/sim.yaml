@@ -39,6 +39,7 @@ frontend:
     eps: 0.03  # KLT convergence threshold (px)
     fb_max_px: 0.5  # forward-backward error limit (px)
     min_eig: 0.0001  # KLT minimum eigenvalue of the window's gradient matrix
+    impl: "gvio"  # Lucas-Kanade kernel: gvio (float; AVX2 or AVX-512 where the CPU has them) or OpenCV's calcOpticalFlowPyrLK (gvio|opencv)
     normalize_brightness: false  # scale each image to a fixed mean/std before KLT (global gain/offset invariance)
   dense:
     preset: "fast"  # OpenCV DIS optical flow preset (ultrafast|fast|medium)

@@ -8,7 +8,7 @@ if(TARGET gvio_sim)
   list(APPEND frontend_test_deps gvio_sim)
 endif()
 gvio_module(NAME frontend
-  SOURCES frontend_config.cpp dense_sampling.cpp grid_detector.cpp klt_tracker.cpp dis_flow.cpp
+  SOURCES frontend_config.cpp dense_sampling.cpp grid_detector.cpp lucas_kanade.cpp klt_tracker.cpp dis_flow.cpp
           stereo_matcher.cpp stereo_verifier.cpp frontend.cpp frontend_draw.cpp
   DEPS ${frontend_deps}
   TEST_DEPS ${frontend_test_deps})

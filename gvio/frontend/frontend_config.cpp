@@ -30,6 +30,9 @@ void bindFrontendConfig(ConfigSchema& s, FrontendConfig* c, const std::string& p
   s.add(p + "klt.eps", &k.eps, "KLT convergence threshold (px)");
   s.add(p + "klt.fb_max_px", &k.fb_max_px, "forward-backward error limit (px)");
   s.add(p + "klt.min_eig", &k.min_eig, "KLT minimum eigenvalue of the window's gradient matrix");
+  s.addChoice(p + "klt.impl", &k.impl, {"gvio", "opencv"},
+              "Lucas-Kanade kernel: gvio (float; AVX2 or AVX-512 where the CPU has them) or "
+              "OpenCV's calcOpticalFlowPyrLK");
   s.add(p + "klt.normalize_brightness", &k.normalize_brightness,
         "scale each image to a fixed mean/std before KLT (global gain/offset invariance)");
 

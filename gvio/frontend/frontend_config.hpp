@@ -29,8 +29,9 @@ struct DetectorConfig {
 struct KltConfig {
   // Square window side. 9 px with at most 10 iterations and a 0.03 px stop, plus the
   // retry_win_px cascade, costs less than half of one 21 px / 30 / 0.01 pass and keeps more
-  // tracks on real EuRoC frames (docs/frontend.md, "Speed"). The KLT stereo matcher has its
-  // own window (stereo.klt_win_px).
+  // tracks on real EuRoC frames (docs/frontend.md, "Speed"). 8 px is ~10% faster on CPUs
+  // without AVX-512 (one 8-lane step per row) but tracks worse on flicker and low light.
+  // The KLT stereo matcher has its own window (stereo.klt_win_px).
   int win_px = 9;
   int pyr_levels = 3;         // pyramid levels above the base image
   int max_iters = 10;
@@ -46,6 +47,9 @@ struct KltConfig {
   // difference) do not break the tracks. Off by default: a global statistic also moves when
   // the content changes (occlusions, new scene parts), which biases otherwise good tracks.
   bool normalize_brightness = false;
+  // Lucas-Kanade kernel: gvio's float/SIMD one (lucas_kanade.hpp, ~2x faster) or OpenCV's
+  // calcOpticalFlowPyrLK (the same algorithm in fixed point).
+  std::string impl = "gvio";
 };
 
 // Classical dense matcher: OpenCV DIS optical flow, left->right plus right->left for the

@@ -1,5 +1,7 @@
 #include "gvio/frontend/klt_tracker.hpp"
 
+#include "gvio/frontend/lucas_kanade.hpp"
+
 #include <opencv2/video/tracking.hpp>
 
 #include <algorithm>
@@ -22,7 +24,8 @@ Pyramid buildPyramid(const cv::Mat& img, const KltConfig& cfg, int levels, int w
     img.convertTo(src, CV_8UC1, a, 128.0 - a * mean[0]);
   }
   const int win = win_px > 0 ? win_px : std::max(cfg.win_px, cfg.retry_win_px);
-  cv::buildOpticalFlowPyramid(src, pyr, cv::Size(win, win),
+  const int pad = lkPaddingFor(win);  // room for gvio's AVX2 Lucas-Kanade kernel
+  cv::buildOpticalFlowPyramid(src, pyr, cv::Size(pad, pad),
                               levels < 0 ? cfg.pyr_levels : levels,
                               /*withDerivatives=*/true);
   return pyr;
@@ -41,19 +44,28 @@ void trackPass(const Pyramid& from, const Pyramid& to, const std::vector<cv::Poi
     p0[k] = pts[idx[k]];
     p1[k] = init ? (*init)[idx[k]] : pts[idx[k]];
   }
-  const cv::Size win(win_px, win_px);
-  const cv::TermCriteria term(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, cfg.max_iters,
-                              cfg.eps);
   std::vector<uint8_t> st_fw, st_bw;
-  std::vector<float> err;
-  cv::calcOpticalFlowPyrLK(from, to, p0, p1, st_fw, err, win, L, term,
-                           init ? cv::OPTFLOW_USE_INITIAL_FLOW : 0, cfg.min_eig);
   // Backward pass from the result, starting at the original points: they are the answer
   // when the track is right, so one pyramid level above the base suffices (a wrong track
   // does not come back within fb_max_px either way) and costs half of a full pass.
   std::vector<cv::Point2f> back = p0;
-  cv::calcOpticalFlowPyrLK(to, from, p1, back, st_bw, err, win, std::min(1, L), term,
-                           cv::OPTFLOW_USE_INITIAL_FLOW, cfg.min_eig);
+  if (cfg.impl == "gvio" && lkPyramidFits(from, win_px) && lkPyramidFits(to, win_px)) {
+    LkParams lk;
+    lk.win_px = win_px, lk.max_level = L, lk.max_iters = cfg.max_iters, lk.eps = cfg.eps,
+    lk.min_eig = cfg.min_eig, lk.use_initial = init != nullptr;
+    lucasKanadePyr(from, to, p0, &p1, &st_fw, lk);
+    lk.max_level = std::min(1, L), lk.use_initial = true;
+    lucasKanadePyr(to, from, p1, &back, &st_bw, lk);
+  } else {
+    const cv::Size win(win_px, win_px);
+    const cv::TermCriteria term(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, cfg.max_iters,
+                                cfg.eps);
+    std::vector<float> err;
+    cv::calcOpticalFlowPyrLK(from, to, p0, p1, st_fw, err, win, L, term,
+                             init ? cv::OPTFLOW_USE_INITIAL_FLOW : 0, cfg.min_eig);
+    cv::calcOpticalFlowPyrLK(to, from, p1, back, st_bw, err, win, std::min(1, L), term,
+                             cv::OPTFLOW_USE_INITIAL_FLOW, cfg.min_eig);
+  }
   const cv::Mat& base = to[0];
   const double w = base.cols, h = base.rows;
   for (size_t k = 0; k < n; ++k) {

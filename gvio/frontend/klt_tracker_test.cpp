@@ -92,12 +92,12 @@ TEST(TrackKlt, BlurredAndDarkenedStillTrack) {
 
 TEST(TrackKlt, WideWindowRetryRescuesWhatTheSmallWindowLoses) {
   const auto frames = test::inflightFrames();
-  // A large, rotating, blurred motion: hard for a 9 px window.
+  // A large, rotating, blurred motion: hard for the small default window.
   Warped w = warp(frames[0].left, 4.0, 1.03, {23.0, -17.0});
   cv::GaussianBlur(w.img, w.img, cv::Size(0, 0), 1.2);
   KltConfig small;
   small.retry_win_px = 0;
-  KltConfig cascade;  // defaults: 9 px, retried with 21 px
+  KltConfig cascade;  // defaults: 8 px, retried with 21 px
   ASSERT_GT(cascade.retry_win_px, cascade.win_px);
   KltConfig wide = small;
   wide.win_px = cascade.retry_win_px;
@@ -105,8 +105,10 @@ TEST(TrackKlt, WideWindowRetryRescuesWhatTheSmallWindowLoses) {
   trackWarp(frames[0].left, w, small, &med_s, &frac_s);
   trackWarp(frames[0].left, w, cascade, &med_c, &frac_c);
   trackWarp(frames[0].left, w, wide, &med_w, &frac_w);
-  std::printf("9 px: %.1f%% (median %.3f px); 9 px + 21 px retry: %.1f%% (%.3f px); 21 px: %.1f%% "
-              "(%.3f px)\n", 100 * frac_s, med_s, 100 * frac_c, med_c, 100 * frac_w, med_w);
+  std::printf("%d px: %.1f%% (median %.3f px); %d px + %d px retry: %.1f%% (%.3f px); %d px: "
+              "%.1f%% (%.3f px)\n",
+              small.win_px, 100 * frac_s, med_s, cascade.win_px, cascade.retry_win_px,
+              100 * frac_c, med_c, wide.win_px, 100 * frac_w, med_w);
   EXPECT_GT(frac_c, frac_s + 0.05);  // the retry rescues points
   EXPECT_GE(frac_c, frac_w - 0.01);  // and keeps at least what the wide window alone keeps
   EXPECT_LT(med_c, 0.3);

@@ -1,0 +1,327 @@
+#include "gvio/frontend/lucas_kanade.hpp"
+
+#include <algorithm>
+#include <cfloat>
+#include <cmath>
+#include <stdexcept>
+
+#if defined(__x86_64__)
+#include <immintrin.h>
+#endif
+
+namespace gvio {
+namespace {
+
+constexpr int kLanes = 8;  // partial sums per reduction: vectorizable without -ffast-math
+
+// Window buffers of one point, flat (row-major W x W), zero-padded to a multiple of kLanes
+// so the reductions need no tail and the padding contributes nothing.
+// The SIMD kernels lay the window out as W rows of 8 * ceil(W / 8) or 16 * ceil(W / 16)
+// floats instead (room for the larger).
+struct Window {
+  std::vector<float> I, gx, gy, J;
+  int W = 0, N = 0, Np = 0;
+  void resize(int w) {
+    if (w == W) return;
+    W = w, N = w * w, Np = (N + kLanes - 1) / kLanes * kLanes;
+    const size_t n = static_cast<size_t>(std::max(Np, W * ((w + 15) / 16 * 16)));
+    for (auto* v : {&I, &gx, &gy, &J}) v->assign(n, 0.0f);
+  }
+};
+
+struct Level {
+  const uint8_t* img = nullptr;  // pixel (0, 0)
+  const int16_t* der = nullptr;  // (gx, gy) of pixel (0, 0), Scharr = 32 x gradient
+  size_t img_step = 0, der_step = 0;  // in elements
+  int cols = 0, rows = 0;
+};
+
+Level levelOf(const std::vector<cv::Mat>& pyr, int l, bool with_der) {
+  Level L;
+  const cv::Mat& im = pyr[static_cast<size_t>(2 * l)];
+  L.img = im.ptr<uint8_t>(0);
+  L.img_step = im.step[0];
+  L.cols = im.cols, L.rows = im.rows;
+  if (with_der) {
+    const cv::Mat& d = pyr[static_cast<size_t>(2 * l + 1)];
+    L.der = d.ptr<int16_t>(0);
+    L.der_step = d.step[0] / sizeof(int16_t);
+  }
+  return L;
+}
+
+// OpenCV's texture test: the smallest eigenvalue of the window's gradient matrix per pixel,
+// in its units (14-bit fixed point of 32x Scharr derivatives: its matrix is ours x 2^-10),
+// and a non-singular determinant.
+inline bool hessianUsable(float A11, float A12, float A22, int n, double min_eig) {
+  constexpr float kCv = 1024.0f / (1 << 20);
+  const float D = A11 * A22 - A12 * A12;
+  const float me =
+      (A22 + A11 - std::sqrt((A11 - A22) * (A11 - A22) + 4.f * A12 * A12)) * kCv / (2.0f * n);
+  return !(me < min_eig || D * kCv * kCv < FLT_EPSILON);
+}
+
+// One point through all levels; returns its status. The caller checked the padding.
+// Portable reference version (any CPU).
+bool trackPointScalar(
+    const Level* from, const Level* to, int max_level, cv::Point2f p0, cv::Point2f* p1,
+    const LkParams& prm, Window* w) {
+  const int W = w->W, N = w->N, Np = w->Np;
+  const float half = (W - 1) * 0.5f;
+  const float eps2 = static_cast<float>(prm.eps * prm.eps);
+  float* Ib = w->I.data();
+  float* gxb = w->gx.data();
+  float* gyb = w->gy.data();
+  float* Jb = w->J.data();
+  // The flat tail beyond N must be zero (the buffers are shared with the AVX2 layout).
+  for (int k = N; k < Np; ++k) Ib[k] = gxb[k] = gyb[k] = Jb[k] = 0.0f;
+  bool ok = true;
+  cv::Point2f next;
+  for (int level = max_level; level >= 0; --level) {
+    const Level& A = from[level];
+    const Level& B = to[level];
+    const float s = 1.0f / static_cast<float>(1 << level);
+    cv::Point2f prev(p0.x * s - half, p0.y * s - half);
+    if (level == max_level)
+      next = prm.use_initial ? cv::Point2f(p1->x * s, p1->y * s) : cv::Point2f(p0.x * s, p0.y * s);
+    else
+      next *= 2.0f;
+    const int ix = static_cast<int>(std::floor(prev.x)), iy = static_cast<int>(std::floor(prev.y));
+    if (ix < -W || ix >= A.cols || iy < -W || iy >= A.rows) {
+      if (level == 0) ok = false;
+      continue;
+    }
+    // Template and gradients at the sub-pixel position (the same weights for the window).
+    {
+      const float a = prev.x - ix, b = prev.y - iy;
+      const float w00 = (1 - a) * (1 - b), w01 = a * (1 - b), w10 = (1 - a) * b, w11 = a * b;
+      for (int y = 0; y < W; ++y) {
+        const uint8_t* r0 = A.img + static_cast<ptrdiff_t>(iy + y) * static_cast<ptrdiff_t>(A.img_step) + ix;
+        const uint8_t* r1 = r0 + A.img_step;
+        const int16_t* d0 = A.der + static_cast<ptrdiff_t>(iy + y) * static_cast<ptrdiff_t>(A.der_step) + 2 * ix;
+        const int16_t* d1 = d0 + A.der_step;
+        float* I = Ib + y * W;
+        float* gx = gxb + y * W;
+        float* gy = gyb + y * W;
+        for (int x = 0; x < W; ++x)
+          I[x] = w00 * r0[x] + w01 * r0[x + 1] + w10 * r1[x] + w11 * r1[x + 1];
+        // Scharr derivatives are 32x the gradient.
+        for (int x = 0; x < W; ++x) {
+          gx[x] = (w00 * d0[2 * x] + w01 * d0[2 * x + 2] + w10 * d1[2 * x] + w11 * d1[2 * x + 2]) *
+                  (1.0f / 32);
+          gy[x] = (w00 * d0[2 * x + 1] + w01 * d0[2 * x + 3] + w10 * d1[2 * x + 1] +
+                   w11 * d1[2 * x + 3]) *
+                  (1.0f / 32);
+        }
+      }
+    }
+    float a11[kLanes] = {}, a12[kLanes] = {}, a22[kLanes] = {};
+    for (int k = 0; k < Np; k += kLanes)
+      for (int l = 0; l < kLanes; ++l) {
+        const float x = gxb[k + l], y = gyb[k + l];
+        a11[l] += x * x, a12[l] += x * y, a22[l] += y * y;
+      }
+    float A11 = 0, A12 = 0, A22 = 0;
+    for (int l = 0; l < kLanes; ++l) A11 += a11[l], A12 += a12[l], A22 += a22[l];
+    const float D = A11 * A22 - A12 * A12;
+    if (!hessianUsable(A11, A12, A22, N, prm.min_eig)) {
+      if (level == 0) ok = false;
+      continue;
+    }
+    const float inv_d = 1.0f / D;
+    next.x -= half, next.y -= half;
+    cv::Point2f prev_delta;
+    for (int j = 0; j < prm.max_iters; ++j) {
+      const int jx = static_cast<int>(std::floor(next.x)), jy = static_cast<int>(std::floor(next.y));
+      if (jx < -W || jx >= B.cols || jy < -W || jy >= B.rows) {
+        if (level == 0) ok = false;
+        break;
+      }
+      const float a = next.x - jx, b = next.y - jy;
+      const float w00 = (1 - a) * (1 - b), w01 = a * (1 - b), w10 = (1 - a) * b, w11 = a * b;
+      for (int y = 0; y < W; ++y) {
+        const uint8_t* r0 = B.img + static_cast<ptrdiff_t>(jy + y) * static_cast<ptrdiff_t>(B.img_step) + jx;
+        const uint8_t* r1 = r0 + B.img_step;
+        float* J = Jb + y * W;
+        for (int x = 0; x < W; ++x)
+          J[x] = w00 * r0[x] + w01 * r0[x + 1] + w10 * r1[x] + w11 * r1[x + 1];
+      }
+      float s1[kLanes] = {}, s2[kLanes] = {};
+      for (int k = 0; k < Np; k += kLanes)
+        for (int l = 0; l < kLanes; ++l) {
+          const float d = Jb[k + l] - Ib[k + l];
+          s1[l] += d * gxb[k + l], s2[l] += d * gyb[k + l];
+        }
+      float b1 = 0, b2 = 0;
+      for (int l = 0; l < kLanes; ++l) b1 += s1[l], b2 += s2[l];
+      const cv::Point2f delta((A12 * b2 - A22 * b1) * inv_d, (A12 * b1 - A11 * b2) * inv_d);
+      next += delta;
+      if (delta.x * delta.x + delta.y * delta.y <= eps2) break;
+      if (j > 0 && std::abs(delta.x + prev_delta.x) < 0.01f &&
+          std::abs(delta.y + prev_delta.y) < 0.01f) {
+        next -= delta * 0.5f;  // oscillating between two positions: take the middle
+        break;
+      }
+      prev_delta = delta;
+    }
+    next.x += half, next.y += half;
+  }
+  *p1 = next;
+  return ok;
+}
+
+#if defined(__x86_64__)
+// The same kernel for two instruction sets (lucas_kanade_simd.inc): AVX2 processes a window
+// row in chunks of 8 pixels, AVX-512 in chunks of 16, so a 9 px row is one AVX-512 step
+// instead of two AVX2 ones.
+#pragma GCC push_options
+#pragma GCC target("avx2,fma")
+namespace avx2 {
+struct V {
+  static constexpr int kLanes = 8;
+  using F = __m256;
+  static F set1(float v) { return _mm256_set1_ps(v); }
+  static F zero() { return _mm256_setzero_ps(); }
+  static F loadu(const float* p) { return _mm256_loadu_ps(p); }
+  static void storeu(float* p, F v) { _mm256_storeu_ps(p, v); }
+  static F sub(F a, F b) { return _mm256_sub_ps(a, b); }
+  static F mul(F a, F b) { return _mm256_mul_ps(a, b); }
+  static F fmadd(F a, F b, F c) { return _mm256_fmadd_ps(a, b, c); }
+  static float hsum(F v) {
+    const __m128 s = _mm_add_ps(_mm256_castps256_ps128(v), _mm256_extractf128_ps(v, 1));
+    const __m128 t = _mm_add_ps(s, _mm_movehl_ps(s, s));
+    return _mm_cvtss_f32(_mm_add_ss(t, _mm_shuffle_ps(t, t, 1)));
+  }
+  static F loadPixels(const uint8_t* p) {
+    return _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(p))));
+  }
+  // (gx, gy) int16 pairs read as int32 lanes: gx is the low half, gy the high half (signed).
+  static void loadDeriv(const int16_t* p, F* gx, F* gy) {
+    const __m256i q = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(p));
+    *gx = _mm256_cvtepi32_ps(_mm256_srai_epi32(_mm256_slli_epi32(q, 16), 16));
+    *gy = _mm256_cvtepi32_ps(_mm256_srai_epi32(q, 16));
+  }
+};
+#include "gvio/frontend/lucas_kanade_simd.inc"
+}  // namespace avx2
+#pragma GCC pop_options
+
+#pragma GCC push_options
+#pragma GCC target("avx512f,avx512bw,fma")
+#pragma GCC diagnostic push
+// GCC 12 false positive inside its own avx512fintrin.h (the undefined pass-through operand).
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+namespace avx512 {
+struct V {
+  static constexpr int kLanes = 16;
+  using F = __m512;
+  static F set1(float v) { return _mm512_set1_ps(v); }
+  static F zero() { return _mm512_setzero_ps(); }
+  static F loadu(const float* p) { return _mm512_loadu_ps(p); }
+  static void storeu(float* p, F v) { _mm512_storeu_ps(p, v); }
+  static F sub(F a, F b) { return _mm512_sub_ps(a, b); }
+  static F mul(F a, F b) { return _mm512_mul_ps(a, b); }
+  static F fmadd(F a, F b, F c) { return _mm512_fmadd_ps(a, b, c); }
+  static float hsum(F v) { return _mm512_reduce_add_ps(v); }
+  static F loadPixels(const uint8_t* p) {
+    return _mm512_cvtepi32_ps(_mm512_cvtepu8_epi32(_mm_loadu_si128(reinterpret_cast<const __m128i*>(p))));
+  }
+  static void loadDeriv(const int16_t* p, F* gx, F* gy) {
+    const __m512i q = _mm512_loadu_si512(p);
+    *gx = _mm512_cvtepi32_ps(_mm512_srai_epi32(_mm512_slli_epi32(q, 16), 16));
+    *gy = _mm512_cvtepi32_ps(_mm512_srai_epi32(q, 16));
+  }
+};
+#include "gvio/frontend/lucas_kanade_simd.inc"
+}  // namespace avx512
+#pragma GCC diagnostic pop
+#pragma GCC pop_options
+#endif  // __x86_64__
+
+bool cpuHas(LkKernel k) {
+#if defined(__x86_64__)
+  static const bool avx2 = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+  static const bool avx512 = avx2 && __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw");
+  if (k == LkKernel::kAvx2) return avx2;
+  if (k == LkKernel::kAvx512) return avx512;
+#endif
+  return k == LkKernel::kPortable;
+}
+
+int lanesOf(LkKernel k) { return k == LkKernel::kAvx512 ? 16 : k == LkKernel::kAvx2 ? 8 : 1; }
+int roundUp(int w, int lanes) { return (w + lanes - 1) / lanes * lanes; }
+int padding(const cv::Mat& m) {
+  cv::Size whole;
+  cv::Point ofs;
+  m.locateROI(whole, ofs);
+  return std::min({ofs.x, ofs.y, whole.width - m.cols - ofs.x, whole.height - m.rows - ofs.y});
+}
+
+}  // namespace
+
+LkKernel lkKernelFor(int win_px) {
+  // The wider vectors only where they need fewer steps per window row (e.g. 9 px: one
+  // 16-lane step instead of two 8-lane ones; 8 px: one 8-lane step either way).
+  if (cpuHas(LkKernel::kAvx512) &&
+      (!cpuHas(LkKernel::kAvx2) || roundUp(win_px, 16) / 16 < roundUp(win_px, 8) / 8))
+    return LkKernel::kAvx512;
+  if (cpuHas(LkKernel::kAvx2)) return LkKernel::kAvx2;
+  return LkKernel::kPortable;
+}
+
+bool lkKernelAvailable(LkKernel k) { return k == LkKernel::kAuto || cpuHas(k); }
+
+bool lkPyramidFits(const std::vector<cv::Mat>& pyr, int win_px) {
+  if (pyr.size() < 2 || pyr.size() % 2 != 0) return false;
+  for (size_t i = 0; i < pyr.size(); ++i) {
+    const cv::Mat& m = pyr[i];
+    if (m.empty() || m.type() != (i % 2 == 0 ? CV_8UC1 : CV_16SC2)) return false;
+    if (padding(m) < win_px) return false;
+  }
+  return true;
+}
+
+void lucasKanadePyr(const std::vector<cv::Mat>& from, const std::vector<cv::Mat>& to,
+                    const std::vector<cv::Point2f>& prev_pts, std::vector<cv::Point2f>* next_pts,
+                    std::vector<uint8_t>* status, const LkParams& p) {
+  const size_t n = prev_pts.size();
+  if (p.win_px < 2) throw std::invalid_argument("lucasKanadePyr: window side must be >= 2");
+  if (!lkPyramidFits(from, p.win_px) || !lkPyramidFits(to, p.win_px))
+    throw std::invalid_argument(
+        "lucasKanadePyr: pyramids need a derivative per level and win_px of padding");
+  if (p.use_initial && next_pts->size() != n)
+    throw std::invalid_argument("lucasKanadePyr: initial positions missing");
+  if (!p.use_initial) next_pts->assign(n, cv::Point2f());
+  status->assign(n, 0);
+  const int max_level = std::max(
+      0, std::min({p.max_level, static_cast<int>(from.size() / 2) - 1,
+                   static_cast<int>(to.size() / 2) - 1}));
+  std::vector<Level> A(static_cast<size_t>(max_level) + 1), B(A.size());
+  for (int l = 0; l <= max_level; ++l) {
+    A[static_cast<size_t>(l)] = levelOf(from, l, true);
+    B[static_cast<size_t>(l)] = levelOf(to, l, false);
+  }
+  thread_local Window w;
+  w.resize(p.win_px);
+  const LkKernel k = p.kernel == LkKernel::kAuto ? lkKernelFor(p.win_px) : p.kernel;
+  if (!cpuHas(k)) throw std::invalid_argument("lucasKanadePyr: this CPU lacks the kernel asked for");
+  if (k != LkKernel::kPortable &&
+      !(lkPyramidFits(from, roundUp(p.win_px, lanesOf(k))) &&
+        lkPyramidFits(to, roundUp(p.win_px, lanesOf(k))))) {
+    LkParams q = p;
+    q.kernel = LkKernel::kPortable;  // padded for the window, not for the SIMD rows
+    lucasKanadePyr(from, to, prev_pts, next_pts, status, q);
+    return;
+  }
+  auto run = [&](auto track) {
+    for (size_t i = 0; i < n; ++i)
+      (*status)[i] = track(A.data(), B.data(), max_level, prev_pts[i], &(*next_pts)[i], p, &w);
+  };
+#if defined(__x86_64__)
+  if (k == LkKernel::kAvx512) return run(avx512::trackPoint);
+  if (k == LkKernel::kAvx2) return run(avx2::trackPoint);
+#endif
+  run(trackPointScalar);
+}
+
+}  // namespace gvio

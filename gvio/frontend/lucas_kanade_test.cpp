@@ -1,0 +1,152 @@
+#include "gvio/frontend/lucas_kanade.hpp"
+
+#include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/video/tracking.hpp>
+
+#include <algorithm>
+#include <cmath>
+
+#include "gvio/frontend/frontend_test_util.hpp"
+#include "gvio/frontend/grid_detector.hpp"
+
+namespace gvio {
+namespace {
+
+std::vector<cv::Mat> pyramid(const cv::Mat& img, int pad, int levels = 3) {
+  std::vector<cv::Mat> p;
+  cv::buildOpticalFlowPyramid(img, p, cv::Size(pad, pad), levels, true);
+  return p;
+}
+
+// A real image shifted by a known sub-pixel translation (bilinear warp).
+cv::Mat shifted(const cv::Mat& img, float dx, float dy) {
+  const cv::Mat A = (cv::Mat_<double>(2, 3) << 1, 0, dx, 0, 1, dy);
+  cv::Mat out;
+  cv::warpAffine(img, out, A, img.size(), cv::INTER_LINEAR, cv::BORDER_REFLECT);
+  return out;
+}
+
+struct LkRun {
+  std::vector<cv::Point2f> pts;
+  std::vector<uint8_t> st;
+};
+
+LkRun runGvio(const std::vector<cv::Mat>& a, const std::vector<cv::Mat>& b,
+            const std::vector<cv::Point2f>& p0, LkParams prm) {
+  LkRun r;
+  lucasKanadePyr(a, b, p0, &r.pts, &r.st, prm);
+  return r;
+}
+
+// Every kernel recovers a known shift of a real EuRoC image to a few hundredths of a pixel,
+// for the temporal window (9 px) and the wide retry / stereo window (21 px).
+TEST(LucasKanade, RecoversAKnownSubpixelShiftWithEveryKernel) {
+  const cv::Mat a = test::inflightFrames()[0].left;
+  const float dx = 6.37f, dy = -3.81f;
+  const cv::Mat b = shifted(a, dx, dy);
+  const auto pts = GridDetector(DetectorConfig{}).detect(a, {});
+  ASSERT_GT(pts.size(), 300u);
+  for (int win : {9, 21}) {
+    const auto pa = pyramid(a, lkPaddingFor(21)), pb = pyramid(b, lkPaddingFor(21));
+    for (LkKernel k : {LkKernel::kPortable, LkKernel::kAvx2, LkKernel::kAvx512}) {
+      if (!lkKernelAvailable(k)) continue;
+      LkParams prm;
+      prm.win_px = win, prm.kernel = k;
+      const LkRun r = runGvio(pa, pb, pts, prm);
+      std::vector<double> err;
+      for (size_t i = 0; i < pts.size(); ++i) {
+        const cv::Point2f& p = pts[i];
+        // Away from the reflected border, where the shift is not a shift.
+        if (p.x < 30 || p.y < 30 || p.x > a.cols - 30 || p.y > a.rows - 30) continue;
+        if (r.st[i]) err.push_back(std::hypot(r.pts[i].x - p.x - dx, r.pts[i].y - p.y - dy));
+      }
+      const double med = test::median(err);
+      std::printf("win %d kernel %d: median error %.4f px, %zu tracked\n", win,
+                  static_cast<int>(k), med, err.size());
+      EXPECT_LT(med, 0.05);
+      EXPECT_GT(err.size(), pts.size() * 8 / 10);
+    }
+  }
+}
+
+// The SIMD kernels compute what the portable one does (float rounding apart), and all agree
+// with OpenCV's fixed-point calcOpticalFlowPyrLK on consecutive real in-flight frames.
+TEST(LucasKanade, KernelsAgreeWithEachOtherAndWithOpenCv) {
+  const auto frames = test::inflightFrames();
+  const cv::Mat& a = frames[0].left;
+  const cv::Mat& b = frames[1].left;
+  const auto pts = GridDetector(DetectorConfig{}).detect(a, {});
+  const auto pa = pyramid(a, lkPaddingFor(9)), pb = pyramid(b, lkPaddingFor(9));
+  LkParams prm;
+  prm.kernel = LkKernel::kPortable;
+  const LkRun ref = runGvio(pa, pb, pts, prm);
+  std::vector<cv::Point2f> cvp;
+  std::vector<uint8_t> cvst;
+  std::vector<float> err;
+  cv::calcOpticalFlowPyrLK(pa, pb, pts, cvp, cvst, err, cv::Size(9, 9), 3,
+                           cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 10, 0.03),
+                           0, 1e-4);
+  int tested = 0;
+  for (LkKernel k : {LkKernel::kPortable, LkKernel::kAvx2, LkKernel::kAvx512}) {
+    if (!lkKernelAvailable(k)) continue;
+    ++tested;
+    prm.kernel = k;
+    const LkRun r = runGvio(pa, pb, pts, prm);
+    size_t both = 0, same_status = 0, cv_ok = 0;
+    std::vector<double> d_ref, d_cv;
+    for (size_t i = 0; i < pts.size(); ++i) {
+      same_status += r.st[i] == ref.st[i];
+      if (r.st[i] && ref.st[i]) d_ref.push_back(cv::norm(r.pts[i] - ref.pts[i]));
+      cv_ok += cvst[i] != 0;
+      if (r.st[i] && cvst[i]) {
+        ++both;
+        d_cv.push_back(cv::norm(r.pts[i] - cvp[i]));
+      }
+    }
+    std::sort(d_ref.begin(), d_ref.end());
+    std::sort(d_cv.begin(), d_cv.end());
+    const double p90_cv = d_cv[d_cv.size() * 9 / 10];
+    std::printf("kernel %d vs portable: p99 %.2e px, status agrees %zu/%zu; vs OpenCV: median "
+                "%.4f, p90 %.4f px, both ok %zu of %zu (OpenCV ok %zu)\n",
+                static_cast<int>(k), d_ref[d_ref.size() * 99 / 100], same_status, pts.size(),
+                test::median(d_cv), p90_cv, both, pts.size(), cv_ok);
+    EXPECT_GE(same_status, pts.size() - 2);
+    EXPECT_LT(d_ref[d_ref.size() * 99 / 100], 1e-3);
+    EXPECT_LT(test::median(d_cv), 0.02);
+    EXPECT_LT(p90_cv, 0.1);
+    EXPECT_GE(both, cv_ok * 97 / 100);
+  }
+  EXPECT_GE(tested, 1);
+  EXPECT_TRUE(lkKernelAvailable(lkKernelFor(9)));
+}
+
+// Status: a textureless window fails the eigenvalue test, a point outside the image fails,
+// and an under-padded pyramid is refused rather than read out of bounds.
+TEST(LucasKanade, RejectsFlatWindowsPointsOutsideAndShortPadding) {
+  cv::Mat flat(200, 240, CV_8UC1, cv::Scalar(90));
+  cv::rectangle(flat, cv::Rect(120, 0, 120, 200), cv::Scalar(200), cv::FILLED);  // one edge
+  cv::Mat textured = flat.clone();
+  cv::randu(textured(cv::Rect(20, 20, 60, 60)), 0, 255);
+  const auto p = pyramid(textured, 16, 2);
+  const std::vector<cv::Point2f> pts{{50, 50}, {60, 150}, {-400, 50}};
+  for (LkKernel k : {LkKernel::kPortable, LkKernel::kAvx2, LkKernel::kAvx512}) {
+    if (!lkKernelAvailable(k)) continue;
+    LkParams prm;
+    prm.kernel = k, prm.max_level = 2;
+    const LkRun r = runGvio(p, p, pts, prm);
+    EXPECT_EQ(r.st[0], 1);  // textured: tracks (onto itself)
+    EXPECT_NEAR(r.pts[0].x, 50, 1e-3);
+    EXPECT_EQ(r.st[1], 0);  // flat region
+    EXPECT_EQ(r.st[2], 0);  // outside
+  }
+  LkParams wide;
+  wide.win_px = 21;  // needs 21 (portable) / 24 (AVX2) / 32 (AVX-512) of padding; 16 here
+  std::vector<cv::Point2f> out;
+  std::vector<uint8_t> st;
+  EXPECT_FALSE(lkPyramidFits(p, 21));
+  EXPECT_THROW(lucasKanadePyr(p, p, pts, &out, &st, wide), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace gvio
