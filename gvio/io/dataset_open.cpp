@@ -86,7 +86,7 @@ std::unique_ptr<DatasetReader> openDataset(const std::string& path, const Datase
       // EuRoC-style sensor.yaml files if the export has them.
       std::string chain = calib;
       const fs::path seq = mav0.empty() ? fs::path(path) : mav0.parent_path();
-      for (const fs::path c : {seq / "dso" / "camchain.yaml", seq / "camchain.yaml"})
+      for (const fs::path& c : {seq / "dso" / "camchain.yaml", seq / "camchain.yaml"})
         if (chain.empty() && fs::is_regular_file(c)) chain = c.string();
       if (!chain.empty()) {
         RigCalibration rig;
@@ -134,7 +134,7 @@ std::unique_ptr<DatasetReader> openDataset(const std::string& path, const Datase
     }
     std::string chain = calib;
     const fs::path beside = bag.parent_path();
-    for (const fs::path c : {fs::path(bag.string() + ".camchain.yaml"), beside / "camchain.yaml"})
+    for (const fs::path& c : {fs::path(bag.string() + ".camchain.yaml"), beside / "camchain.yaml"})
       if (chain.empty() && fs::is_regular_file(c)) chain = c.string();
     if (chain.empty()) {
       throw std::runtime_error(bag.string() + ": a ROS bag carries no calibration: set dataset.calibration "

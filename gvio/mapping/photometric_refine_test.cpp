@@ -59,7 +59,9 @@ TEST(PhotometricRefine, GradientsMatchNumericDifferentiation) {
   const double loss = r.lossAndGradients(gs, cam, T, target, &g, &rendered);
   ASSERT_EQ(g.d_intensity.size(), gs.size());
   EXPECT_NEAR(loss, mse(r, gs, cam, T, target), 1e-9);
-  EXPECT_EQ(cv::norm(rendered.image, r.render(gs, cam, T).image, cv::NORM_INF), 0.0);
+  // The same composite as render() (to float rounding: the two code paths may contract
+  // multiply-adds into FMAs differently).
+  EXPECT_LT(cv::norm(rendered.image, r.render(gs, cam, T).image, cv::NORM_INF), 1e-6);
   const double h = 1e-3;
   for (size_t i = 0; i < gs.size(); ++i) {
     auto plus = gs, minus = gs;
