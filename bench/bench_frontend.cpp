@@ -5,6 +5,7 @@
 #include <benchmark/benchmark.h>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/video/tracking.hpp>
 
 #include <algorithm>
 #include <cstdlib>
@@ -15,6 +16,7 @@
 #include "gvio/frontend/frontend.hpp"
 #include "gvio/frontend/grid_detector.hpp"
 #include "gvio/frontend/klt_tracker.hpp"
+#include "gvio/frontend/lucas_kanade.hpp"
 
 namespace {
 
@@ -162,6 +164,38 @@ void BM_KltTrack(benchmark::State& state) {
   state.counters["points"] = static_cast<double>(pts.size());
 }
 
+// One forward Lucas-Kanade pass (4 levels, 10 iterations, 0.03 px) over the detected
+// features of a real frame pair, per kernel (args: kernel 0 OpenCV's calcOpticalFlowPyrLK /
+// 1 portable / 2 AVX2 / 3 AVX-512, window side).
+void BM_LucasKanade(benchmark::State& state) {
+  const auto kernel = static_cast<LkKernel>(state.range(0));
+  cv::setNumThreads(1);
+  if (state.range(0) != 0 && !lkKernelAvailable(kernel)) {
+    state.SkipWithError("kernel not available on this CPU");
+    return;
+  }
+  GridDetector det(DetectorConfig{});
+  const auto pts = det.detect(frames()[0].left, {});
+  const KltConfig cfg;
+  const Pyramid a = buildPyramid(frames()[0].left, cfg), b = buildPyramid(frames()[1].left, cfg);
+  LkParams p;
+  p.kernel = kernel;
+  p.win_px = static_cast<int>(state.range(1));
+  std::vector<cv::Point2f> out;
+  std::vector<uint8_t> st;
+  const cv::Size win(p.win_px, p.win_px);
+  const cv::TermCriteria term(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, cfg.max_iters, cfg.eps);
+  std::vector<float> err;
+  for (auto _ : state) {
+    if (state.range(0) == 0)
+      cv::calcOpticalFlowPyrLK(a, b, pts, out, st, err, win, cfg.pyr_levels, term, 0, cfg.min_eig);
+    else
+      lucasKanadePyr(a, b, pts, &out, &st, p);
+    benchmark::DoNotOptimize(out.data());
+  }
+  state.counters["points"] = static_cast<double>(pts.size());
+}
+
 BENCHMARK(BM_FrontendKlt)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_FrontendKltOpenCv)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_FrontendKlt300)->Unit(benchmark::kMillisecond);
@@ -188,6 +222,9 @@ BENCHMARK(BM_FrontendKltWin)
 BENCHMARK(BM_Pyramid)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_DetectEmpty)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_KltTrack)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_LucasKanade)
+    ->ArgsProduct({{0, 1, 2, 3}, {8, 9, 21}})
+    ->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 

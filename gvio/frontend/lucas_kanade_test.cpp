@@ -47,7 +47,7 @@ TEST(LucasKanade, RecoversAKnownSubpixelShiftWithEveryKernel) {
   const cv::Mat b = shifted(a, dx, dy);
   const auto pts = GridDetector(DetectorConfig{}).detect(a, {});
   ASSERT_GT(pts.size(), 300u);
-  for (int win : {9, 21}) {
+  for (int win : {9, 17, 21}) {  // 9, 17: the AVX2 gathered-column path
     const auto pa = pyramid(a, lkPaddingFor(21)), pb = pyramid(b, lkPaddingFor(21));
     for (LkKernel k : {LkKernel::kPortable, LkKernel::kAvx2, LkKernel::kAvx512}) {
       if (!lkKernelAvailable(k)) continue;
