@@ -12,20 +12,16 @@
 namespace gvio {
 namespace {
 
-constexpr int kLanes = 8;  // partial sums per reduction: vectorizable without -ffast-math
-
-// Window buffers of one point, flat (row-major W x W), zero-padded to a multiple of kLanes
-// so the reductions need no tail and the padding contributes nothing.
-// The SIMD kernels lay the window out as W rows of 8 * ceil(W / 8) or 16 * ceil(W / 16)
-// floats instead (room for the larger).
+// Window buffers of one point: template, its gradients (and scratch), W rows of
+// lanes * ceil(W / lanes) floats, room for 16 lanes.
 struct Window {
-  std::vector<float> I, gx, gy, J;
-  int W = 0, N = 0, Np = 0;
+  std::vector<float> I, gx, gy;
+  int W = 0;
   void resize(int w) {
     if (w == W) return;
-    W = w, N = w * w, Np = (N + kLanes - 1) / kLanes * kLanes;
-    const size_t n = static_cast<size_t>(std::max(Np, W * ((w + 15) / 16 * 16)));
-    for (auto* v : {&I, &gx, &gy, &J}) v->assign(n, 0.0f);
+    W = w;
+    const size_t n = static_cast<size_t>(W * ((w + 15) / 16 * 16));
+    for (auto* v : {&I, &gx, &gy}) v->assign(n, 0.0f);
   }
 };
 
@@ -61,119 +57,28 @@ inline bool hessianUsable(float A11, float A12, float A22, int n, double min_eig
   return !(me < min_eig || D * kCv * kCv < FLT_EPSILON);
 }
 
-// One point through all levels; returns its status. The caller checked the padding.
-// Portable reference version (any CPU).
-bool trackPointScalar(
-    const Level* from, const Level* to, int max_level, cv::Point2f p0, cv::Point2f* p1,
-    const LkParams& prm, Window* w) {
-  const int W = w->W, N = w->N, Np = w->Np;
-  const float half = (W - 1) * 0.5f;
-  const float eps2 = static_cast<float>(prm.eps * prm.eps);
-  float* Ib = w->I.data();
-  float* gxb = w->gx.data();
-  float* gyb = w->gy.data();
-  float* Jb = w->J.data();
-  // The flat tail beyond N must be zero (the buffers are shared with the AVX2 layout).
-  for (int k = N; k < Np; ++k) Ib[k] = gxb[k] = gyb[k] = Jb[k] = 0.0f;
-  bool ok = true;
-  cv::Point2f next;
-  for (int level = max_level; level >= 0; --level) {
-    const Level& A = from[level];
-    const Level& B = to[level];
-    const float s = 1.0f / static_cast<float>(1 << level);
-    cv::Point2f prev(p0.x * s - half, p0.y * s - half);
-    if (level == max_level)
-      next = prm.use_initial ? cv::Point2f(p1->x * s, p1->y * s) : cv::Point2f(p0.x * s, p0.y * s);
-    else
-      next *= 2.0f;
-    const int ix = static_cast<int>(std::floor(prev.x)), iy = static_cast<int>(std::floor(prev.y));
-    if (ix < -W || ix >= A.cols || iy < -W || iy >= A.rows) {
-      if (level == 0) ok = false;
-      continue;
-    }
-    // Template and gradients at the sub-pixel position (the same weights for the window).
-    {
-      const float a = prev.x - ix, b = prev.y - iy;
-      const float w00 = (1 - a) * (1 - b), w01 = a * (1 - b), w10 = (1 - a) * b, w11 = a * b;
-      for (int y = 0; y < W; ++y) {
-        const uint8_t* r0 = A.img + static_cast<ptrdiff_t>(iy + y) * static_cast<ptrdiff_t>(A.img_step) + ix;
-        const uint8_t* r1 = r0 + A.img_step;
-        const int16_t* d0 = A.der + static_cast<ptrdiff_t>(iy + y) * static_cast<ptrdiff_t>(A.der_step) + 2 * ix;
-        const int16_t* d1 = d0 + A.der_step;
-        float* I = Ib + y * W;
-        float* gx = gxb + y * W;
-        float* gy = gyb + y * W;
-        for (int x = 0; x < W; ++x)
-          I[x] = w00 * r0[x] + w01 * r0[x + 1] + w10 * r1[x] + w11 * r1[x + 1];
-        // Scharr derivatives are 32x the gradient.
-        for (int x = 0; x < W; ++x) {
-          gx[x] = (w00 * d0[2 * x] + w01 * d0[2 * x + 2] + w10 * d1[2 * x] + w11 * d1[2 * x + 2]) *
-                  (1.0f / 32);
-          gy[x] = (w00 * d0[2 * x + 1] + w01 * d0[2 * x + 3] + w10 * d1[2 * x + 1] +
-                   w11 * d1[2 * x + 3]) *
-                  (1.0f / 32);
-        }
-      }
-    }
-    float a11[kLanes] = {}, a12[kLanes] = {}, a22[kLanes] = {};
-    for (int k = 0; k < Np; k += kLanes)
-      for (int l = 0; l < kLanes; ++l) {
-        const float x = gxb[k + l], y = gyb[k + l];
-        a11[l] += x * x, a12[l] += x * y, a22[l] += y * y;
-      }
-    float A11 = 0, A12 = 0, A22 = 0;
-    for (int l = 0; l < kLanes; ++l) A11 += a11[l], A12 += a12[l], A22 += a22[l];
-    const float D = A11 * A22 - A12 * A12;
-    if (!hessianUsable(A11, A12, A22, N, prm.min_eig)) {
-      if (level == 0) ok = false;
-      continue;
-    }
-    const float inv_d = 1.0f / D;
-    next.x -= half, next.y -= half;
-    cv::Point2f prev_delta;
-    for (int j = 0; j < prm.max_iters; ++j) {
-      const int jx = static_cast<int>(std::floor(next.x)), jy = static_cast<int>(std::floor(next.y));
-      if (jx < -W || jx >= B.cols || jy < -W || jy >= B.rows) {
-        if (level == 0) ok = false;
-        break;
-      }
-      const float a = next.x - jx, b = next.y - jy;
-      const float w00 = (1 - a) * (1 - b), w01 = a * (1 - b), w10 = (1 - a) * b, w11 = a * b;
-      for (int y = 0; y < W; ++y) {
-        const uint8_t* r0 = B.img + static_cast<ptrdiff_t>(jy + y) * static_cast<ptrdiff_t>(B.img_step) + jx;
-        const uint8_t* r1 = r0 + B.img_step;
-        float* J = Jb + y * W;
-        for (int x = 0; x < W; ++x)
-          J[x] = w00 * r0[x] + w01 * r0[x + 1] + w10 * r1[x] + w11 * r1[x + 1];
-      }
-      float s1[kLanes] = {}, s2[kLanes] = {};
-      for (int k = 0; k < Np; k += kLanes)
-        for (int l = 0; l < kLanes; ++l) {
-          const float d = Jb[k + l] - Ib[k + l];
-          s1[l] += d * gxb[k + l], s2[l] += d * gyb[k + l];
-        }
-      float b1 = 0, b2 = 0;
-      for (int l = 0; l < kLanes; ++l) b1 += s1[l], b2 += s2[l];
-      const cv::Point2f delta((A12 * b2 - A22 * b1) * inv_d, (A12 * b1 - A11 * b2) * inv_d);
-      next += delta;
-      if (delta.x * delta.x + delta.y * delta.y <= eps2) break;
-      if (j > 0 && std::abs(delta.x + prev_delta.x) < 0.01f &&
-          std::abs(delta.y + prev_delta.y) < 0.01f) {
-        next -= delta * 0.5f;  // oscillating between two positions: take the middle
-        break;
-      }
-      prev_delta = delta;
-    }
-    next.x += half, next.y += half;
-  }
-  *p1 = next;
-  return ok;
-}
+// The kernel (lucas_kanade_kernel.inc) with one-float "vectors": the portable version.
+namespace portable {
+struct V {
+  static constexpr int kLanes = 1;
+  using F = float;
+  static F set1(float v) { return v; }
+  static F zero() { return 0.0f; }
+  static F loadu(const float* p) { return *p; }
+  static void storeu(float* p, F v) { *p = v; }
+  static F sub(F a, F b) { return a - b; }
+  static F mul(F a, F b) { return a * b; }
+  static F fmadd(F a, F b, F c) { return a * b + c; }
+  static float hsum(F v) { return v; }
+  static F loadPixels(const uint8_t* p) { return static_cast<float>(*p); }
+  static void loadDeriv(const int16_t* p, F* gx, F* gy) { *gx = p[0], *gy = p[1]; }
+};
+#include "gvio/frontend/lucas_kanade_kernel.inc"
+}  // namespace portable
 
 #if defined(__x86_64__)
-// The same kernel for two instruction sets (lucas_kanade_simd.inc): AVX2 processes a window
-// row in chunks of 8 pixels, AVX-512 in chunks of 16, so a 9 px row is one AVX-512 step
-// instead of two AVX2 ones.
+// The same kernel for two instruction sets: AVX2 processes a window row in chunks of 8
+// pixels, AVX-512 in chunks of 16, so a 9 px row is one AVX-512 step instead of two AVX2 ones.
 #pragma GCC push_options
 #pragma GCC target("avx2,fma")
 namespace avx2 {
@@ -202,7 +107,7 @@ struct V {
     *gy = _mm256_cvtepi32_ps(_mm256_srai_epi32(q, 16));
   }
 };
-#include "gvio/frontend/lucas_kanade_simd.inc"
+#include "gvio/frontend/lucas_kanade_kernel.inc"
 }  // namespace avx2
 #pragma GCC pop_options
 
@@ -232,7 +137,7 @@ struct V {
     *gy = _mm512_cvtepi32_ps(_mm512_srai_epi32(q, 16));
   }
 };
-#include "gvio/frontend/lucas_kanade_simd.inc"
+#include "gvio/frontend/lucas_kanade_kernel.inc"
 }  // namespace avx512
 #pragma GCC diagnostic pop
 #pragma GCC pop_options
@@ -321,7 +226,7 @@ void lucasKanadePyr(const std::vector<cv::Mat>& from, const std::vector<cv::Mat>
   if (k == LkKernel::kAvx512) return run(avx512::trackPoint);
   if (k == LkKernel::kAvx2) return run(avx2::trackPoint);
 #endif
-  run(trackPointScalar);
+  run(portable::trackPoint);
 }
 
 }  // namespace gvio

@@ -4,9 +4,10 @@
 // The same algorithm and stopping rules as OpenCV's calcOpticalFlowPyrLK (it reads the same
 // pyramid: cv::buildOpticalFlowPyramid with Scharr derivatives and padded borders), computed
 // in float instead of 14-bit fixed point, with each window row processed as 8- or 16-float
-// vectors (AVX2/FMA or AVX-512 where the CPU has them; a portable version elsewhere). Per point and level: the template and its
-// gradients are interpolated once and give the 2x2 normal matrix; each iteration samples the
-// target window bilinearly, forms b = sum (J - I) grad I and steps by -A^-1 b.
+// vectors (AVX2/FMA or AVX-512 where the CPU has them; a portable version elsewhere). Per
+// point and level: the template and its gradients are interpolated once and give the 2x2
+// normal matrix; each iteration samples the target window bilinearly, forms
+// b = sum (J - I) grad I and steps by -A^-1 b.
 // 2-3x faster than OpenCV 4.6's SSE2 kernel (docs/frontend.md, "Speed").
 #include <opencv2/core.hpp>
 

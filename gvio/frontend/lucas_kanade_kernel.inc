@@ -1,7 +1,8 @@
-// The SIMD Lucas-Kanade kernel of lucas_kanade.cpp, included once per instruction set inside
-// a `#pragma GCC target` region and a namespace that defines the vector traits `V`:
-//   V::kLanes, V::F (float vector), V::set1, V::zero, V::loadu, V::storeu, V::add, V::sub,
-//   V::mul, V::fmadd, V::hsum, V::loadPixels (kLanes uint8 -> float),
+// The Lucas-Kanade kernel of lucas_kanade.cpp, the one source of every version: included
+// once per instruction set (portable with one-float "vectors"; AVX2 and AVX-512 inside
+// `#pragma GCC target` regions), each time in a namespace that defines the vector traits V:
+//   V::kLanes, V::F (float vector), V::set1, V::zero, V::loadu, V::storeu, V::sub, V::mul,
+//   V::fmadd, V::hsum, V::loadPixels (kLanes uint8 -> float),
 //   V::loadDeriv (kLanes (gx, gy) int16 pairs -> two float vectors).
 // The window rows are processed in chunks of kLanes pixels; rows are padded to
 // Wp = kLanes * ceil(W / kLanes) lanes whose template gradients are zeroed, so those lanes add
