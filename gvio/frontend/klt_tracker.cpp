@@ -49,7 +49,8 @@ void trackPass(const Pyramid& from, const Pyramid& to, const std::vector<cv::Poi
   // when the track is right, so one pyramid level above the base suffices (a wrong track
   // does not come back within fb_max_px either way) and costs half of a full pass.
   std::vector<cv::Point2f> back = p0;
-  if (cfg.impl == "gvio" && lkPyramidFits(from, win_px) && lkPyramidFits(to, win_px)) {
+  // buildPyramid pads for every kernel; lucasKanadePyr refuses a pyramid padded too little.
+  if (cfg.impl == "gvio") {
     LkParams lk;
     lk.win_px = win_px, lk.max_level = L, lk.max_iters = cfg.max_iters, lk.eps = cfg.eps,
     lk.min_eig = cfg.min_eig, lk.use_initial = init != nullptr;

@@ -8,7 +8,8 @@
 // point and level: the template and its gradients are interpolated once and give the 2x2
 // normal matrix; each iteration samples the target window bilinearly, forms
 // b = sum (J - I) grad I and steps by -A^-1 b.
-// 2-3x faster than OpenCV 4.6's SSE2 kernel (docs/frontend.md, "Speed").
+// 1.7-2.2x faster than OpenCV 4.6's SSE2 kernel at 8-9 px windows, ~4x at 21 px, one thread
+// (docs/frontend.md, "Speed").
 #include <opencv2/core.hpp>
 
 #include <cstdint>
