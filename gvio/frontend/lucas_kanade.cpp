@@ -73,12 +73,14 @@ struct V {
   static F loadPixels(const uint8_t* p) { return static_cast<float>(*p); }
   static void loadDeriv(const int16_t* p, F* gx, F* gy) { *gx = p[0], *gy = p[1]; }
 };
+using T = V;
 #include "gvio/frontend/lucas_kanade_kernel.inc"
 }  // namespace portable
 
 #if defined(__x86_64__)
 // The same kernel for two instruction sets: AVX2 processes a window row in chunks of 8
-// pixels, AVX-512 in chunks of 16, so a 9 px row is one AVX-512 step instead of two AVX2 ones.
+// pixels, AVX-512 in chunks of 16 (and one of 8 where at most 8 remain), so a 9 px row is one
+// AVX-512 step instead of two AVX2 ones and a 21 px row 16 + 8 lanes instead of 8 + 8 + 8.
 #pragma GCC push_options
 #pragma GCC target("avx2,fma")
 namespace avx2 {
@@ -107,6 +109,7 @@ struct V {
     *gy = _mm256_cvtepi32_ps(_mm256_srai_epi32(q, 16));
   }
 };
+using T = V;
 #include "gvio/frontend/lucas_kanade_kernel.inc"
 }  // namespace avx2
 #pragma GCC pop_options
@@ -137,6 +140,7 @@ struct V {
     *gy = _mm512_cvtepi32_ps(_mm512_srai_epi32(q, 16));
   }
 };
+using T = avx2::V;  // an 8-lane tail chunk where at most 8 columns remain
 #include "gvio/frontend/lucas_kanade_kernel.inc"
 }  // namespace avx512
 #pragma GCC diagnostic pop

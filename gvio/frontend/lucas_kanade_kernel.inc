@@ -1,28 +1,109 @@
 // The Lucas-Kanade kernel of lucas_kanade.cpp, the one source of every version: included
 // once per instruction set (portable with one-float "vectors"; AVX2 and AVX-512 inside
-// `#pragma GCC target` regions), each time in a namespace that defines the vector traits V:
-//   V::kLanes, V::F (float vector), V::set1, V::zero, V::loadu, V::storeu, V::sub, V::mul,
-//   V::fmadd, V::hsum, V::loadPixels (kLanes uint8 -> float),
-//   V::loadDeriv (kLanes (gx, gy) int16 pairs -> two float vectors).
-// The window rows are processed in chunks of kLanes pixels; rows are padded to
-// Wp = kLanes * ceil(W / kLanes) lanes whose template gradients are zeroed, so those lanes add
-// nothing to the sums. A window read reaches Wp pixels right of its left edge, so the pyramids
-// need that much padding (lkPaddingFor).
+// `#pragma GCC target` regions), each time in a namespace that defines the vector traits V
+// and T (the traits of a narrower tail chunk; T = V where there is none):
+//   kLanes, F (float vector), set1, zero, loadu, storeu, sub, mul, fmadd, hsum,
+//   loadPixels (kLanes uint8 -> float), loadDeriv (kLanes (gx, gy) int16 pairs -> two vectors).
+// A window row is cut into chunks of V::kLanes pixels, the last one of T::kLanes pixels where
+// the remainder fits it (21 px with AVX-512: 16 + 8 lanes instead of 16 + 16). Chunk lanes
+// beyond the window get zero template gradients, so they add nothing to the sums. A window
+// read reaches Wp + 1 pixels right of its left edge (Wp: the chunk widths added up, at most
+// 16 * ceil(W / 16)), so the pyramids need that much padding (lkPaddingFor).
+//
+// Bilinear interpolation is done separably: each image row is interpolated along x once and
+// every output row blends two such rows along y, so a row read serves two output rows (the
+// four-tap form reads every row twice). The results equal the four-tap form up to float
+// rounding.
+
+// One chunk of the template: interpolates pixels and gradients of window columns
+// [x, x + U::kLanes) at (ix + x + a, iy + b), stores them in rows of stride Wp, and adds
+// the chunk's gradient products to *h (A11, A12, A22). `valid`: lanes inside the window.
+template <class U>
+inline void templateChunk(const Level& A, int ix, int iy, int W, int Wp, int x, int valid,
+                          float a, float b, float* Ib, float* gxb, float* gyb, float* h) {
+  using F = typename U::F;
+  alignas(64) float keep[U::kLanes];
+  // Scharr derivatives are 32x the gradient; lanes outside the window get 0.
+  for (int l = 0; l < U::kLanes; ++l) keep[l] = l < valid ? 1.0f / 32 : 0.0f;
+  const F m = U::loadu(keep), va = U::set1(a), vb = U::set1(b);
+  const uint8_t* r = A.img + static_cast<ptrdiff_t>(iy) * static_cast<ptrdiff_t>(A.img_step) + ix + x;
+  const int16_t* d = A.der + static_cast<ptrdiff_t>(iy) * static_cast<ptrdiff_t>(A.der_step) + 2 * (ix + x);
+  auto rowAt = [&](const uint8_t* p) {
+    const F p0 = U::loadPixels(p), p1 = U::loadPixels(p + 1);
+    return U::fmadd(va, U::sub(p1, p0), p0);
+  };
+  auto derivAt = [&](const int16_t* p, F* gx, F* gy) {
+    F x0, y0, x1, y1;
+    U::loadDeriv(p, &x0, &y0);
+    U::loadDeriv(p + 2, &x1, &y1);
+    *gx = U::fmadd(va, U::sub(x1, x0), x0);
+    *gy = U::fmadd(va, U::sub(y1, y0), y0);
+  };
+  F ip = rowAt(r), gxp, gyp;
+  derivAt(d, &gxp, &gyp);
+  F a11 = U::zero(), a12 = U::zero(), a22 = U::zero();
+  for (int y = 0; y < W; ++y) {
+    r += A.img_step;
+    d += A.der_step;
+    const F in = rowAt(r);
+    F gxn, gyn;
+    derivAt(d, &gxn, &gyn);
+    const F v = U::fmadd(vb, U::sub(in, ip), ip);
+    const F gx = U::mul(U::fmadd(vb, U::sub(gxn, gxp), gxp), m);
+    const F gy = U::mul(U::fmadd(vb, U::sub(gyn, gyp), gyp), m);
+    const int o = y * Wp + x;
+    U::storeu(Ib + o, v);
+    U::storeu(gxb + o, gx);
+    U::storeu(gyb + o, gy);
+    a11 = U::fmadd(gx, gx, a11);
+    a12 = U::fmadd(gx, gy, a12);
+    a22 = U::fmadd(gy, gy, a22);
+    ip = in, gxp = gxn, gyp = gyn;
+  }
+  h[0] += U::hsum(a11), h[1] += U::hsum(a12), h[2] += U::hsum(a22);
+}
+
+// One chunk of an iteration: adds sum (J - I) gx and sum (J - I) gy over window columns
+// [x, x + U::kLanes) to *s, J sampled at (jx + x + a, jy + b).
+template <class U>
+inline void iterateChunk(const Level& B, int jx, int jy, int W, int Wp, int x, float a, float b,
+                         const float* Ib, const float* gxb, const float* gyb, float* s) {
+  using F = typename U::F;
+  const F va = U::set1(a), vb = U::set1(b);
+  const uint8_t* r = B.img + static_cast<ptrdiff_t>(jy) * static_cast<ptrdiff_t>(B.img_step) + jx + x;
+  auto rowAt = [&](const uint8_t* p) {
+    const F p0 = U::loadPixels(p), p1 = U::loadPixels(p + 1);
+    return U::fmadd(va, U::sub(p1, p0), p0);
+  };
+  F hp = rowAt(r);
+  F s1 = U::zero(), s2 = U::zero();
+  for (int y = 0; y < W; ++y) {
+    r += B.img_step;
+    const F hn = rowAt(r);
+    const int o = y * Wp + x;
+    const F dv = U::sub(U::fmadd(vb, U::sub(hn, hp), hp), U::loadu(Ib + o));
+    s1 = U::fmadd(dv, U::loadu(gxb + o), s1);
+    s2 = U::fmadd(dv, U::loadu(gyb + o), s2);
+    hp = hn;
+  }
+  s[0] += U::hsum(s1), s[1] += U::hsum(s2);
+}
 
 inline bool trackPoint(const Level* from, const Level* to, int max_level, cv::Point2f p0,
                        cv::Point2f* p1, const LkParams& prm, Window* w) {
-  constexpr int L = V::kLanes;
-  const int W = w->W, Wp = (W + L - 1) / L * L, C = Wp / L;
+  constexpr int L = V::kLanes, LT = T::kLanes;
+  const int W = w->W;
+  // Full V chunks, then one T chunk where the remainder fits it (else one more V chunk).
+  const int rem = W % L;
+  const bool tail = LT < L && rem > 0 && rem <= LT;
+  const int nv = tail ? W / L : (W + L - 1) / L;
+  const int xt = nv * L;  // first column of the tail chunk
+  const int Wp = xt + (tail ? LT : 0);
   const float half = (W - 1) * 0.5f;
   const float eps2 = static_cast<float>(prm.eps * prm.eps);
   float* Ib = w->I.data();
   float* gxb = w->gx.data();
   float* gyb = w->gy.data();
-  // 1 for the lanes of the last chunk inside the window, 0 beyond.
-  alignas(64) float keep[L];
-  for (int l = 0; l < L; ++l) keep[l] = (Wp - L + l) < W ? 1.0f : 0.0f;
-  const typename V::F tail = V::loadu(keep);
-  const typename V::F scharr = V::set1(1.0f / 32);
   bool ok = true;
   cv::Point2f next;
   for (int level = max_level; level >= 0; --level) {
@@ -40,43 +121,14 @@ inline bool trackPoint(const Level* from, const Level* to, int max_level, cv::Po
       continue;
     }
     // Template and gradients at the sub-pixel position (one set of weights for the window).
-    typename V::F a11 = V::zero(), a12 = V::zero(), a22 = V::zero();
+    float h[3] = {0.0f, 0.0f, 0.0f};
     {
       const float a = prev.x - ix, b = prev.y - iy;
-      const typename V::F w00 = V::set1((1 - a) * (1 - b)), w01 = V::set1(a * (1 - b)),
-                          w10 = V::set1((1 - a) * b), w11 = V::set1(a * b);
-      for (int y = 0; y < W; ++y) {
-        const uint8_t* r0 = A.img + static_cast<ptrdiff_t>(iy + y) * static_cast<ptrdiff_t>(A.img_step) + ix;
-        const uint8_t* r1 = r0 + A.img_step;
-        const int16_t* d0 = A.der + static_cast<ptrdiff_t>(iy + y) * static_cast<ptrdiff_t>(A.der_step) + 2 * ix;
-        const int16_t* d1 = d0 + A.der_step;
-        for (int c = 0; c < C; ++c) {
-          const int x = L * c;
-          typename V::F v = V::mul(w00, V::loadPixels(r0 + x));
-          v = V::fmadd(w01, V::loadPixels(r0 + x + 1), v);
-          v = V::fmadd(w10, V::loadPixels(r1 + x), v);
-          v = V::fmadd(w11, V::loadPixels(r1 + x + 1), v);
-          typename V::F x00, y00, x01, y01, x10, y10, x11, y11;
-          V::loadDeriv(d0 + 2 * x, &x00, &y00);
-          V::loadDeriv(d0 + 2 * x + 2, &x01, &y01);
-          V::loadDeriv(d1 + 2 * x, &x10, &y10);
-          V::loadDeriv(d1 + 2 * x + 2, &x11, &y11);
-          typename V::F gx = V::fmadd(w11, x11, V::fmadd(w10, x10, V::fmadd(w01, x01, V::mul(w00, x00))));
-          typename V::F gy = V::fmadd(w11, y11, V::fmadd(w10, y10, V::fmadd(w01, y01, V::mul(w00, y00))));
-          gx = V::mul(gx, scharr);  // Scharr derivatives are 32x the gradient
-          gy = V::mul(gy, scharr);
-          if (c == C - 1) gx = V::mul(gx, tail), gy = V::mul(gy, tail);
-          const int o = y * Wp + x;
-          V::storeu(Ib + o, v);
-          V::storeu(gxb + o, gx);
-          V::storeu(gyb + o, gy);
-          a11 = V::fmadd(gx, gx, a11);
-          a12 = V::fmadd(gx, gy, a12);
-          a22 = V::fmadd(gy, gy, a22);
-        }
-      }
+      for (int c = 0; c < nv; ++c)
+        templateChunk<V>(A, ix, iy, W, Wp, L * c, std::min(L, W - L * c), a, b, Ib, gxb, gyb, h);
+      if (tail) templateChunk<T>(A, ix, iy, W, Wp, xt, W - xt, a, b, Ib, gxb, gyb, h);
     }
-    const float A11 = V::hsum(a11), A12 = V::hsum(a12), A22 = V::hsum(a22);
+    const float A11 = h[0], A12 = h[1], A22 = h[2];
     const float D = A11 * A22 - A12 * A12;
     if (!hessianUsable(A11, A12, A22, W * W, prm.min_eig)) {
       if (level == 0) ok = false;
@@ -92,24 +144,10 @@ inline bool trackPoint(const Level* from, const Level* to, int max_level, cv::Po
         break;
       }
       const float a = next.x - jx, b = next.y - jy;
-      const typename V::F w00 = V::set1((1 - a) * (1 - b)), w01 = V::set1(a * (1 - b)),
-                          w10 = V::set1((1 - a) * b), w11 = V::set1(a * b);
-      typename V::F s1 = V::zero(), s2 = V::zero();
-      for (int y = 0; y < W; ++y) {
-        const uint8_t* r0 = B.img + static_cast<ptrdiff_t>(jy + y) * static_cast<ptrdiff_t>(B.img_step) + jx;
-        const uint8_t* r1 = r0 + B.img_step;
-        for (int c = 0; c < C; ++c) {
-          const int x = L * c, o = y * Wp + x;
-          typename V::F v = V::mul(w00, V::loadPixels(r0 + x));
-          v = V::fmadd(w01, V::loadPixels(r0 + x + 1), v);
-          v = V::fmadd(w10, V::loadPixels(r1 + x), v);
-          v = V::fmadd(w11, V::loadPixels(r1 + x + 1), v);
-          const typename V::F d = V::sub(v, V::loadu(Ib + o));
-          s1 = V::fmadd(d, V::loadu(gxb + o), s1);
-          s2 = V::fmadd(d, V::loadu(gyb + o), s2);
-        }
-      }
-      const float b1 = V::hsum(s1), b2 = V::hsum(s2);
+      float sb[2] = {0.0f, 0.0f};
+      for (int c = 0; c < nv; ++c) iterateChunk<V>(B, jx, jy, W, Wp, L * c, a, b, Ib, gxb, gyb, sb);
+      if (tail) iterateChunk<T>(B, jx, jy, W, Wp, xt, a, b, Ib, gxb, gyb, sb);
+      const float b1 = sb[0], b2 = sb[1];
       const cv::Point2f delta((A12 * b2 - A22 * b1) * inv_d, (A12 * b1 - A11 * b2) * inv_d);
       next += delta;
       if (delta.x * delta.x + delta.y * delta.y <= eps2) break;

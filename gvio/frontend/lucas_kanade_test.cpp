@@ -77,48 +77,52 @@ TEST(LucasKanade, KernelsAgreeWithEachOtherAndWithOpenCv) {
   const cv::Mat& a = frames[0].left;
   const cv::Mat& b = frames[1].left;
   const auto pts = GridDetector(DetectorConfig{}).detect(a, {});
-  const auto pa = pyramid(a, lkPaddingFor(9)), pb = pyramid(b, lkPaddingFor(9));
-  LkParams prm;
-  prm.kernel = LkKernel::kPortable;
-  const LkRun ref = runGvio(pa, pb, pts, prm);
-  std::vector<cv::Point2f> cvp;
-  std::vector<uint8_t> cvst;
-  std::vector<float> err;
-  cv::calcOpticalFlowPyrLK(pa, pb, pts, cvp, cvst, err, cv::Size(9, 9), 3,
-                           cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 10, 0.03),
-                           0, 1e-4);
-  int tested = 0;
-  for (LkKernel k : {LkKernel::kPortable, LkKernel::kAvx2, LkKernel::kAvx512}) {
-    if (!lkKernelAvailable(k)) continue;
-    ++tested;
-    prm.kernel = k;
-    const LkRun r = runGvio(pa, pb, pts, prm);
-    size_t both = 0, same_status = 0, cv_ok = 0;
-    std::vector<double> d_ref, d_cv;
-    for (size_t i = 0; i < pts.size(); ++i) {
-      same_status += r.st[i] == ref.st[i];
-      if (r.st[i] && ref.st[i]) d_ref.push_back(cv::norm(r.pts[i] - ref.pts[i]));
-      cv_ok += cvst[i] != 0;
-      if (r.st[i] && cvst[i]) {
-        ++both;
-        d_cv.push_back(cv::norm(r.pts[i] - cvp[i]));
+  // 9 px: one 16-lane AVX-512 chunk a row; 21 px: 16 + an 8-lane tail; 8 px: the tail alone.
+  for (int win : {9, 21, 8}) {
+    const auto pa = pyramid(a, lkPaddingFor(win)), pb = pyramid(b, lkPaddingFor(win));
+    LkParams prm;
+    prm.win_px = win;
+    prm.kernel = LkKernel::kPortable;
+    const LkRun ref = runGvio(pa, pb, pts, prm);
+    std::vector<cv::Point2f> cvp;
+    std::vector<uint8_t> cvst;
+    std::vector<float> err;
+    cv::calcOpticalFlowPyrLK(pa, pb, pts, cvp, cvst, err, cv::Size(win, win), 3,
+                             cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 10, 0.03),
+                             0, 1e-4);
+    int tested = 0;
+    for (LkKernel k : {LkKernel::kPortable, LkKernel::kAvx2, LkKernel::kAvx512}) {
+      if (!lkKernelAvailable(k)) continue;
+      ++tested;
+      prm.kernel = k;
+      const LkRun r = runGvio(pa, pb, pts, prm);
+      size_t both = 0, same_status = 0, cv_ok = 0;
+      std::vector<double> d_ref, d_cv;
+      for (size_t i = 0; i < pts.size(); ++i) {
+        same_status += r.st[i] == ref.st[i];
+        if (r.st[i] && ref.st[i]) d_ref.push_back(cv::norm(r.pts[i] - ref.pts[i]));
+        cv_ok += cvst[i] != 0;
+        if (r.st[i] && cvst[i]) {
+          ++both;
+          d_cv.push_back(cv::norm(r.pts[i] - cvp[i]));
+        }
       }
+      std::sort(d_ref.begin(), d_ref.end());
+      std::sort(d_cv.begin(), d_cv.end());
+      const double p90_cv = d_cv[d_cv.size() * 9 / 10];
+      std::printf("win %d kernel %d vs portable: p99 %.2e px, status agrees %zu/%zu; vs OpenCV: "
+                  "median %.4f, p90 %.4f px, both ok %zu of %zu (OpenCV ok %zu)\n",
+                  win, static_cast<int>(k), d_ref[d_ref.size() * 99 / 100], same_status,
+                  pts.size(), test::median(d_cv), p90_cv, both, pts.size(), cv_ok);
+      EXPECT_GE(same_status, pts.size() - 2);
+      EXPECT_LT(d_ref[d_ref.size() * 99 / 100], 1e-3);
+      EXPECT_LT(test::median(d_cv), 0.02);
+      EXPECT_LT(p90_cv, 0.1);
+      EXPECT_GE(both, cv_ok * 97 / 100);
     }
-    std::sort(d_ref.begin(), d_ref.end());
-    std::sort(d_cv.begin(), d_cv.end());
-    const double p90_cv = d_cv[d_cv.size() * 9 / 10];
-    std::printf("kernel %d vs portable: p99 %.2e px, status agrees %zu/%zu; vs OpenCV: median "
-                "%.4f, p90 %.4f px, both ok %zu of %zu (OpenCV ok %zu)\n",
-                static_cast<int>(k), d_ref[d_ref.size() * 99 / 100], same_status, pts.size(),
-                test::median(d_cv), p90_cv, both, pts.size(), cv_ok);
-    EXPECT_GE(same_status, pts.size() - 2);
-    EXPECT_LT(d_ref[d_ref.size() * 99 / 100], 1e-3);
-    EXPECT_LT(test::median(d_cv), 0.02);
-    EXPECT_LT(p90_cv, 0.1);
-    EXPECT_GE(both, cv_ok * 97 / 100);
+    EXPECT_GE(tested, 1);
+    EXPECT_TRUE(lkKernelAvailable(lkKernelFor(win)));
   }
-  EXPECT_GE(tested, 1);
-  EXPECT_TRUE(lkKernelAvailable(lkKernelFor(9)));
 }
 
 // Status: a textureless window fails the eigenvalue test, a point outside the image fails,
