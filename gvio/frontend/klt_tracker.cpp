@@ -24,10 +24,11 @@ Pyramid buildPyramid(const cv::Mat& img, const KltConfig& cfg, int levels, int w
     img.convertTo(src, CV_8UC1, a, 128.0 - a * mean[0]);
   }
   const int win = win_px > 0 ? win_px : std::max(cfg.win_px, cfg.retry_win_px);
-  const int pad = lkPaddingFor(win);  // room for gvio's AVX2 Lucas-Kanade kernel
+  const int pad = lkPaddingFor(win);  // room for gvio's Lucas-Kanade kernel
+  // gvio's kernel takes its gradients from the images; OpenCV's reads derivative images.
   cv::buildOpticalFlowPyramid(src, pyr, cv::Size(pad, pad),
                               levels < 0 ? cfg.pyr_levels : levels,
-                              /*withDerivatives=*/true);
+                              /*withDerivatives=*/cfg.impl == "opencv");
   return pyr;
 }
 

@@ -10,7 +10,8 @@
 
 namespace gvio {
 
-// An image pyramid with derivatives as cv::buildOpticalFlowPyramid makes it; reused across
+// An image pyramid as cv::buildOpticalFlowPyramid makes it (with Scharr derivative images
+// only for frontend.klt.impl = opencv, whose kernel reads them); reused across
 // the temporal tracker (as "current" then "previous") and the KLT stereo matcher.
 // `levels` < 0: cfg.pyr_levels; `win_px` <= 0: cfg.win_px (the border is padded for the
 // largest window that will track in the pyramid).

@@ -12,37 +12,39 @@
 namespace gvio {
 namespace {
 
-// Window buffers of one point: template, its gradients (and scratch), W rows of
-// lanes * ceil(W / lanes) floats, room for 16 lanes.
+// Window buffers of one point: the interpolated patch P (window + a 1 px ring, for the
+// gradients), the template I and its gradients, rows of kStride floats.
 struct Window {
-  std::vector<float> I, gx, gy;
-  int W = 0;
+  std::vector<float> P, I, gx, gy;
+  int W = 0, stride = 0;
   void resize(int w) {
     if (w == W) return;
     W = w;
-    const size_t n = static_cast<size_t>(W * ((w + 15) / 16 * 16));
-    for (auto* v : {&I, &gx, &gy}) v->assign(n, 0.0f);
+    // Widest row read: the patch's W + 2 columns in 16-lane chunks, plus 2 lanes of overhang
+    // of the gradient reads at columns x - 1 ... x + lanes.
+    stride = (w + 2 + 15) / 16 * 16 + 16;
+    for (auto* v : {&P, &I, &gx, &gy}) v->assign(static_cast<size_t>((W + 2) * stride), 0.0f);
   }
 };
 
 struct Level {
   const uint8_t* img = nullptr;  // pixel (0, 0)
-  const int16_t* der = nullptr;  // (gx, gy) of pixel (0, 0), Scharr = 32 x gradient
-  size_t img_step = 0, der_step = 0;  // in elements
+  size_t img_step = 0;           // in bytes
   int cols = 0, rows = 0;
 };
 
-Level levelOf(const std::vector<cv::Mat>& pyr, int l, bool with_der) {
+// Images per level: 1 (images only) or 2 (image, Scharr derivative: OpenCV's format with
+// derivatives, whose derivatives this kernel does not read).
+int levelStride(const std::vector<cv::Mat>& pyr) {
+  return pyr.size() >= 2 && pyr[1].type() == CV_16SC2 ? 2 : 1;
+}
+
+Level levelOf(const std::vector<cv::Mat>& pyr, int l) {
   Level L;
-  const cv::Mat& im = pyr[static_cast<size_t>(2 * l)];
+  const cv::Mat& im = pyr[static_cast<size_t>(levelStride(pyr) * l)];
   L.img = im.ptr<uint8_t>(0);
   L.img_step = im.step[0];
   L.cols = im.cols, L.rows = im.rows;
-  if (with_der) {
-    const cv::Mat& d = pyr[static_cast<size_t>(2 * l + 1)];
-    L.der = d.ptr<int16_t>(0);
-    L.der_step = d.step[0] / sizeof(int16_t);
-  }
   return L;
 }
 
@@ -66,12 +68,12 @@ struct V {
   static F zero() { return 0.0f; }
   static F loadu(const float* p) { return *p; }
   static void storeu(float* p, F v) { *p = v; }
+  static F add(F a, F b) { return a + b; }
   static F sub(F a, F b) { return a - b; }
   static F mul(F a, F b) { return a * b; }
   static F fmadd(F a, F b, F c) { return a * b + c; }
   static float hsum(F v) { return v; }
   static F loadPixels(const uint8_t* p) { return static_cast<float>(*p); }
-  static void loadDeriv(const int16_t* p, F* gx, F* gy) { *gx = p[0], *gy = p[1]; }
 };
 using T = V;
 #include "gvio/frontend/lucas_kanade_kernel.inc"
@@ -91,6 +93,7 @@ struct V {
   static F zero() { return _mm256_setzero_ps(); }
   static F loadu(const float* p) { return _mm256_loadu_ps(p); }
   static void storeu(float* p, F v) { _mm256_storeu_ps(p, v); }
+  static F add(F a, F b) { return _mm256_add_ps(a, b); }
   static F sub(F a, F b) { return _mm256_sub_ps(a, b); }
   static F mul(F a, F b) { return _mm256_mul_ps(a, b); }
   static F fmadd(F a, F b, F c) { return _mm256_fmadd_ps(a, b, c); }
@@ -101,12 +104,6 @@ struct V {
   }
   static F loadPixels(const uint8_t* p) {
     return _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(p))));
-  }
-  // (gx, gy) int16 pairs read as int32 lanes: gx is the low half, gy the high half (signed).
-  static void loadDeriv(const int16_t* p, F* gx, F* gy) {
-    const __m256i q = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(p));
-    *gx = _mm256_cvtepi32_ps(_mm256_srai_epi32(_mm256_slli_epi32(q, 16), 16));
-    *gy = _mm256_cvtepi32_ps(_mm256_srai_epi32(q, 16));
   }
 };
 using T = V;
@@ -127,17 +124,13 @@ struct V {
   static F zero() { return _mm512_setzero_ps(); }
   static F loadu(const float* p) { return _mm512_loadu_ps(p); }
   static void storeu(float* p, F v) { _mm512_storeu_ps(p, v); }
+  static F add(F a, F b) { return _mm512_add_ps(a, b); }
   static F sub(F a, F b) { return _mm512_sub_ps(a, b); }
   static F mul(F a, F b) { return _mm512_mul_ps(a, b); }
   static F fmadd(F a, F b, F c) { return _mm512_fmadd_ps(a, b, c); }
   static float hsum(F v) { return _mm512_reduce_add_ps(v); }
   static F loadPixels(const uint8_t* p) {
     return _mm512_cvtepi32_ps(_mm512_cvtepu8_epi32(_mm_loadu_si128(reinterpret_cast<const __m128i*>(p))));
-  }
-  static void loadDeriv(const int16_t* p, F* gx, F* gy) {
-    const __m512i q = _mm512_loadu_si512(p);
-    *gx = _mm512_cvtepi32_ps(_mm512_srai_epi32(_mm512_slli_epi32(q, 16), 16));
-    *gy = _mm512_cvtepi32_ps(_mm512_srai_epi32(q, 16));
   }
 };
 using T = avx2::V;  // an 8-lane tail chunk where at most 8 columns remain
@@ -157,7 +150,6 @@ bool cpuHas(LkKernel k) {
   return k == LkKernel::kPortable;
 }
 
-int lanesOf(LkKernel k) { return k == LkKernel::kAvx512 ? 16 : k == LkKernel::kAvx2 ? 8 : 1; }
 int roundUp(int w, int lanes) { return (w + lanes - 1) / lanes * lanes; }
 int padding(const cv::Mat& m) {
   cv::Size whole;
@@ -180,12 +172,16 @@ LkKernel lkKernelFor(int win_px) {
 
 bool lkKernelAvailable(LkKernel k) { return k == LkKernel::kAuto || cpuHas(k); }
 
+int lkPyramidLevels(const std::vector<cv::Mat>& pyr) {
+  return static_cast<int>(pyr.size()) / levelStride(pyr);
+}
+
 bool lkPyramidFits(const std::vector<cv::Mat>& pyr, int win_px) {
-  if (pyr.size() < 2 || pyr.size() % 2 != 0) return false;
-  for (size_t i = 0; i < pyr.size(); ++i) {
+  const int step = levelStride(pyr);
+  if (pyr.empty() || pyr.size() % step != 0) return false;
+  for (size_t i = 0; i < pyr.size(); i += step) {
     const cv::Mat& m = pyr[i];
-    if (m.empty() || m.type() != (i % 2 == 0 ? CV_8UC1 : CV_16SC2)) return false;
-    if (padding(m) < win_px) return false;
+    if (m.empty() || m.type() != CV_8UC1 || padding(m) < lkPaddingFor(win_px)) return false;
   }
   return true;
 }
@@ -197,31 +193,22 @@ void lucasKanadePyr(const std::vector<cv::Mat>& from, const std::vector<cv::Mat>
   if (p.win_px < 2) throw std::invalid_argument("lucasKanadePyr: window side must be >= 2");
   if (!lkPyramidFits(from, p.win_px) || !lkPyramidFits(to, p.win_px))
     throw std::invalid_argument(
-        "lucasKanadePyr: pyramids need a derivative per level and win_px of padding");
+        "lucasKanadePyr: pyramids need 8-bit levels padded by lkPaddingFor(win_px)");
   if (p.use_initial && next_pts->size() != n)
     throw std::invalid_argument("lucasKanadePyr: initial positions missing");
+  const LkKernel k = p.kernel == LkKernel::kAuto ? lkKernelFor(p.win_px) : p.kernel;
+  if (!cpuHas(k)) throw std::invalid_argument("lucasKanadePyr: this CPU lacks the kernel asked for");
   if (!p.use_initial) next_pts->assign(n, cv::Point2f());
   status->assign(n, 0);
-  const int max_level = std::max(
-      0, std::min({p.max_level, static_cast<int>(from.size() / 2) - 1,
-                   static_cast<int>(to.size() / 2) - 1}));
+  const int max_level =
+      std::max(0, std::min({p.max_level, lkPyramidLevels(from) - 1, lkPyramidLevels(to) - 1}));
   std::vector<Level> A(static_cast<size_t>(max_level) + 1), B(A.size());
   for (int l = 0; l <= max_level; ++l) {
-    A[static_cast<size_t>(l)] = levelOf(from, l, true);
-    B[static_cast<size_t>(l)] = levelOf(to, l, false);
+    A[static_cast<size_t>(l)] = levelOf(from, l);
+    B[static_cast<size_t>(l)] = levelOf(to, l);
   }
   thread_local Window w;
   w.resize(p.win_px);
-  const LkKernel k = p.kernel == LkKernel::kAuto ? lkKernelFor(p.win_px) : p.kernel;
-  if (!cpuHas(k)) throw std::invalid_argument("lucasKanadePyr: this CPU lacks the kernel asked for");
-  if (k != LkKernel::kPortable &&
-      !(lkPyramidFits(from, roundUp(p.win_px, lanesOf(k))) &&
-        lkPyramidFits(to, roundUp(p.win_px, lanesOf(k))))) {
-    LkParams q = p;
-    q.kernel = LkKernel::kPortable;  // padded for the window, not for the SIMD rows
-    lucasKanadePyr(from, to, prev_pts, next_pts, status, q);
-    return;
-  }
   auto run = [&](auto track) {
     for (size_t i = 0; i < n; ++i)
       (*status)[i] = track(A.data(), B.data(), max_level, prev_pts[i], &(*next_pts)[i], p, &w);

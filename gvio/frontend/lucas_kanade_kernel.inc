@@ -2,71 +2,89 @@
 // once per instruction set (portable with one-float "vectors"; AVX2 and AVX-512 inside
 // `#pragma GCC target` regions), each time in a namespace that defines the vector traits V
 // and T (the traits of a narrower tail chunk; T = V where there is none):
-//   kLanes, F (float vector), set1, zero, loadu, storeu, sub, mul, fmadd, hsum,
-//   loadPixels (kLanes uint8 -> float), loadDeriv (kLanes (gx, gy) int16 pairs -> two vectors).
+//   kLanes, F (float vector), set1, zero, loadu, storeu, add, sub, mul, fmadd, hsum,
+//   loadPixels (kLanes uint8 -> float).
 // A window row is cut into chunks of V::kLanes pixels, the last one of T::kLanes pixels where
 // the remainder fits it (21 px with AVX-512: 16 + 8 lanes instead of 16 + 16). Chunk lanes
-// beyond the window get zero template gradients, so they add nothing to the sums. A window
-// read reaches Wp + 1 pixels right of its left edge (Wp: the chunk widths added up, at most
-// 16 * ceil(W / 16)), so the pyramids need that much padding (lkPaddingFor).
+// beyond the window get zero template gradients, so they add nothing to the sums.
 //
+// The template's gradients are OpenCV's (Scharr / 32), but computed on the interpolated
+// patch instead of interpolated from a derivative image: both filters are linear and
+// shift-invariant, so the two orders give the same values inside the image (up to float
+// rounding), and the pyramid needs no derivative images, whose reads missed the cache.
 // Bilinear interpolation is done separably: each image row is interpolated along x once and
-// every output row blends two such rows along y, so a row read serves two output rows (the
-// four-tap form reads every row twice). The results equal the four-tap form up to float
-// rounding.
+// every output row blends two such rows along y.
+//
+// Reads: the patch spans rows iy - 1 ... iy + W + 1 and columns ix - 1 ... ix - 1 + Pp
+// (Pp: the chunk widths covering W + 2 columns, at most 16 * ceil((W + 2) / 16)), with
+// -W <= ix, iy < cols, rows; hence the padding lkPaddingFor.
 
-// One chunk of the template: interpolates pixels and gradients of window columns
-// [x, x + U::kLanes) at (ix + x + a, iy + b), stores them in rows of stride Wp, and adds
-// the chunk's gradient products to *h (A11, A12, A22). `valid`: lanes inside the window.
+// One chunk of the patch: P[y][x ...] for patch rows y = 0 ... W + 1 (window rows -1 ... W)
+// and columns [x, x + U::kLanes) (window columns x - 1 ...), sampled at (ix + a, iy + b).
 template <class U>
-inline void templateChunk(const Level& A, int ix, int iy, int W, int Wp, int x, int valid,
-                          float a, float b, float* Ib, float* gxb, float* gyb, float* h) {
+inline void patchChunk(const Level& A, int ix, int iy, int W, int stride, int x, float a,
+                       float b, float* P) {
   using F = typename U::F;
-  alignas(64) float keep[U::kLanes];
-  // Scharr derivatives are 32x the gradient; lanes outside the window get 0.
-  for (int l = 0; l < U::kLanes; ++l) keep[l] = l < valid ? 1.0f / 32 : 0.0f;
-  const F m = U::loadu(keep), va = U::set1(a), vb = U::set1(b);
-  const uint8_t* r = A.img + static_cast<ptrdiff_t>(iy) * static_cast<ptrdiff_t>(A.img_step) + ix + x;
-  const int16_t* d = A.der + static_cast<ptrdiff_t>(iy) * static_cast<ptrdiff_t>(A.der_step) + 2 * (ix + x);
-  auto rowAt = [&](const uint8_t* p) {
-    const F p0 = U::loadPixels(p), p1 = U::loadPixels(p + 1);
+  const F va = U::set1(a), vb = U::set1(b);
+  const uint8_t* r =
+      A.img + static_cast<ptrdiff_t>(iy - 1) * static_cast<ptrdiff_t>(A.img_step) + ix - 1 + x;
+  auto rowAt = [&](const uint8_t* q) {
+    const F p0 = U::loadPixels(q), p1 = U::loadPixels(q + 1);
     return U::fmadd(va, U::sub(p1, p0), p0);
   };
-  auto derivAt = [&](const int16_t* p, F* gx, F* gy) {
-    F x0, y0, x1, y1;
-    U::loadDeriv(p, &x0, &y0);
-    U::loadDeriv(p + 2, &x1, &y1);
-    *gx = U::fmadd(va, U::sub(x1, x0), x0);
-    *gy = U::fmadd(va, U::sub(y1, y0), y0);
+  F hp = rowAt(r);
+  for (int y = 0; y < W + 2; ++y) {
+    r += A.img_step;
+    const F hn = rowAt(r);
+    U::storeu(P + y * stride + x, U::fmadd(vb, U::sub(hn, hp), hp));
+    hp = hn;
+  }
+}
+
+// One chunk of the template: I, gx, gy of window columns [x, x + U::kLanes) from the patch
+// (Scharr: gx = [3 10 3]^T [-1 0 1] / 32, gy its transpose), and the chunk's gradient
+// products added to h (A11, A12, A22). `valid`: lanes inside the window.
+template <class U>
+inline void templateChunk(const float* P, int W, int stride, int x, int valid, float* Ib,
+                          float* gxb, float* gyb, float* h) {
+  using F = typename U::F;
+  alignas(64) float keep[U::kLanes];
+  for (int l = 0; l < U::kLanes; ++l) keep[l] = l < valid ? 1.0f / 32 : 0.0f;
+  const F m = U::loadu(keep), three = U::set1(3.0f), ten = U::set1(10.0f);
+  // Per patch row: the x-difference D and the x-smoothing S at the chunk's columns.
+  auto rowAt = [&](int y, F* D, F* S, F* C) {
+    const float* q = P + y * stride + x;  // patch column x = window column x - 1
+    const F l = U::loadu(q), c = U::loadu(q + 1), r = U::loadu(q + 2);
+    *D = U::sub(r, l);
+    *S = U::fmadd(ten, c, U::mul(three, U::add(l, r)));
+    *C = c;
   };
-  F ip = rowAt(r), gxp, gyp;
-  derivAt(d, &gxp, &gyp);
+  F D0, S0, C0, D1, S1, C1;
+  rowAt(0, &D0, &S0, &C0);
+  rowAt(1, &D1, &S1, &C1);
   F a11 = U::zero(), a12 = U::zero(), a22 = U::zero();
   for (int y = 0; y < W; ++y) {
-    r += A.img_step;
-    d += A.der_step;
-    const F in = rowAt(r);
-    F gxn, gyn;
-    derivAt(d, &gxn, &gyn);
-    const F v = U::fmadd(vb, U::sub(in, ip), ip);
-    const F gx = U::mul(U::fmadd(vb, U::sub(gxn, gxp), gxp), m);
-    const F gy = U::mul(U::fmadd(vb, U::sub(gyn, gyp), gyp), m);
-    const int o = y * Wp + x;
-    U::storeu(Ib + o, v);
+    F D2, S2, C2;
+    rowAt(y + 2, &D2, &S2, &C2);
+    const F gx = U::mul(U::fmadd(ten, D1, U::mul(three, U::add(D0, D2))), m);
+    const F gy = U::mul(U::sub(S2, S0), m);
+    const int o = y * stride + x;
+    U::storeu(Ib + o, C1);
     U::storeu(gxb + o, gx);
     U::storeu(gyb + o, gy);
     a11 = U::fmadd(gx, gx, a11);
     a12 = U::fmadd(gx, gy, a12);
     a22 = U::fmadd(gy, gy, a22);
-    ip = in, gxp = gxn, gyp = gyn;
+    D0 = D1, S0 = S1, D1 = D2, S1 = S2, C1 = C2;
   }
+  (void)C0;
   h[0] += U::hsum(a11), h[1] += U::hsum(a12), h[2] += U::hsum(a22);
 }
 
 // One chunk of an iteration: adds sum (J - I) gx and sum (J - I) gy over window columns
 // [x, x + U::kLanes) to *s, J sampled at (jx + x + a, jy + b).
 template <class U>
-inline void iterateChunk(const Level& B, int jx, int jy, int W, int Wp, int x, float a, float b,
+inline void iterateChunk(const Level& B, int jx, int jy, int W, int stride, int x, float a, float b,
                          const float* Ib, const float* gxb, const float* gyb, float* s) {
   using F = typename U::F;
   const F va = U::set1(a), vb = U::set1(b);
@@ -80,7 +98,7 @@ inline void iterateChunk(const Level& B, int jx, int jy, int W, int Wp, int x, f
   for (int y = 0; y < W; ++y) {
     r += B.img_step;
     const F hn = rowAt(r);
-    const int o = y * Wp + x;
+    const int o = y * stride + x;
     const F dv = U::sub(U::fmadd(vb, U::sub(hn, hp), hp), U::loadu(Ib + o));
     s1 = U::fmadd(dv, U::loadu(gxb + o), s1);
     s2 = U::fmadd(dv, U::loadu(gyb + o), s2);
@@ -92,15 +110,17 @@ inline void iterateChunk(const Level& B, int jx, int jy, int W, int Wp, int x, f
 inline bool trackPoint(const Level* from, const Level* to, int max_level, cv::Point2f p0,
                        cv::Point2f* p1, const LkParams& prm, Window* w) {
   constexpr int L = V::kLanes, LT = T::kLanes;
-  const int W = w->W;
-  // Full V chunks, then one T chunk where the remainder fits it (else one more V chunk).
-  const int rem = W % L;
-  const bool tail = LT < L && rem > 0 && rem <= LT;
-  const int nv = tail ? W / L : (W + L - 1) / L;
-  const int xt = nv * L;  // first column of the tail chunk
-  const int Wp = xt + (tail ? LT : 0);
+  const int W = w->W, stride = w->stride;
+  // Chunks of a row of n columns: full V chunks, then one T chunk where the remainder fits it
+  // (else one more V chunk). The window: W columns; the patch: W + 2.
+  auto hasTail = [&](int n) { return LT < L && n % L > 0 && n % L <= LT; };
+  auto fullChunks = [&](int n) { return hasTail(n) ? n / L : (n + L - 1) / L; };
+  const bool tail = hasTail(W), ptail = hasTail(W + 2);
+  const int nv = fullChunks(W), pnv = fullChunks(W + 2);
+  const int xt = nv * L;  // first column of the window's tail chunk
   const float half = (W - 1) * 0.5f;
   const float eps2 = static_cast<float>(prm.eps * prm.eps);
+  float* P = w->P.data();
   float* Ib = w->I.data();
   float* gxb = w->gx.data();
   float* gyb = w->gy.data();
@@ -124,9 +144,11 @@ inline bool trackPoint(const Level* from, const Level* to, int max_level, cv::Po
     float h[3] = {0.0f, 0.0f, 0.0f};
     {
       const float a = prev.x - ix, b = prev.y - iy;
+      for (int c = 0; c < pnv; ++c) patchChunk<V>(A, ix, iy, W, stride, L * c, a, b, P);
+      if (ptail) patchChunk<T>(A, ix, iy, W, stride, pnv * L, a, b, P);
       for (int c = 0; c < nv; ++c)
-        templateChunk<V>(A, ix, iy, W, Wp, L * c, std::min(L, W - L * c), a, b, Ib, gxb, gyb, h);
-      if (tail) templateChunk<T>(A, ix, iy, W, Wp, xt, W - xt, a, b, Ib, gxb, gyb, h);
+        templateChunk<V>(P, W, stride, L * c, std::min(L, W - L * c), Ib, gxb, gyb, h);
+      if (tail) templateChunk<T>(P, W, stride, xt, W - xt, Ib, gxb, gyb, h);
     }
     const float A11 = h[0], A12 = h[1], A22 = h[2];
     const float D = A11 * A22 - A12 * A12;
@@ -145,8 +167,8 @@ inline bool trackPoint(const Level* from, const Level* to, int max_level, cv::Po
       }
       const float a = next.x - jx, b = next.y - jy;
       float sb[2] = {0.0f, 0.0f};
-      for (int c = 0; c < nv; ++c) iterateChunk<V>(B, jx, jy, W, Wp, L * c, a, b, Ib, gxb, gyb, sb);
-      if (tail) iterateChunk<T>(B, jx, jy, W, Wp, xt, a, b, Ib, gxb, gyb, sb);
+      for (int c = 0; c < nv; ++c) iterateChunk<V>(B, jx, jy, W, stride, L * c, a, b, Ib, gxb, gyb, sb);
+      if (tail) iterateChunk<T>(B, jx, jy, W, stride, xt, a, b, Ib, gxb, gyb, sb);
       const float b1 = sb[0], b2 = sb[1];
       const cv::Point2f delta((A12 * b2 - A22 * b1) * inv_d, (A12 * b1 - A11 * b2) * inv_d);
       next += delta;

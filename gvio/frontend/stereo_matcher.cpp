@@ -3,6 +3,7 @@
 #include <stdexcept>
 
 #include "gvio/frontend/dense_sampling.hpp"
+#include "gvio/frontend/lucas_kanade.hpp"
 
 namespace gvio {
 
@@ -19,10 +20,7 @@ StereoMatches KltStereoMatcher::match(const StereoImages& im, const std::vector<
   m.uv_right.assign(n, Vec2::Zero());
   m.valid.assign(n, 0);
   if (n == 0) return m;
-  // buildPyramid with derivatives stores 2 Mats per level (image, derivative).
-  auto enough = [&](const Pyramid* p) {
-    return p && static_cast<int>(p->size()) >= 2 * (levels_ + 1);
-  };
+  auto enough = [&](const Pyramid* p) { return p && lkPyramidLevels(*p) >= levels_ + 1; };
   const bool reuse = enough(im.left_pyr) && enough(im.right_pyr);
   const Pyramid lp = reuse ? Pyramid() : buildPyramid(im.left, cfg_, levels_);
   const Pyramid rp = reuse ? Pyramid() : buildPyramid(im.right, cfg_, levels_);
