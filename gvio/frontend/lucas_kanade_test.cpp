@@ -13,9 +13,9 @@
 namespace gvio {
 namespace {
 
-std::vector<cv::Mat> pyramid(const cv::Mat& img, int pad, int levels = 3) {
+std::vector<cv::Mat> pyramid(const cv::Mat& img, int pad, int levels = 3, bool deriv = true) {
   std::vector<cv::Mat> p;
-  cv::buildOpticalFlowPyramid(img, p, cv::Size(pad, pad), levels, true);
+  cv::buildOpticalFlowPyramid(img, p, cv::Size(pad, pad), levels, deriv);
   return p;
 }
 
@@ -123,6 +123,31 @@ TEST(LucasKanade, KernelsAgreeWithEachOtherAndWithOpenCv) {
     EXPECT_GE(tested, 1);
     EXPECT_TRUE(lkKernelAvailable(lkKernelFor(win)));
   }
+}
+
+// The kernel takes its gradients from the images: OpenCV's pyramid format with derivative
+// images (which it skips) and without them give the same tracks, and the level count is read
+// from either format.
+TEST(LucasKanade, PyramidsWithAndWithoutDerivativesTrackTheSame) {
+  const auto frames = test::inflightFrames();
+  const auto pts = GridDetector(DetectorConfig{}).detect(frames[0].left, {});
+  const int pad = lkPaddingFor(9);
+  const auto da = pyramid(frames[0].left, pad), db = pyramid(frames[1].left, pad);
+  const auto ia = pyramid(frames[0].left, pad, 3, false), ib = pyramid(frames[1].left, pad, 3, false);
+  ASSERT_EQ(da.size(), 8u);
+  ASSERT_EQ(ia.size(), 4u);
+  EXPECT_EQ(lkPyramidLevels(da), 4);
+  EXPECT_EQ(lkPyramidLevels(ia), 4);
+  EXPECT_TRUE(lkPyramidFits(ia, 9));
+  const LkRun with = runGvio(da, db, pts, LkParams{});
+  const LkRun without = runGvio(ia, ib, pts, LkParams{});
+  size_t ok = 0;
+  for (size_t i = 0; i < pts.size(); ++i) {
+    EXPECT_EQ(with.st[i], without.st[i]);
+    EXPECT_EQ(with.pts[i], without.pts[i]);
+    ok += with.st[i];
+  }
+  EXPECT_GT(ok, pts.size() * 9 / 10);
 }
 
 // Status: a textureless window fails the eigenvalue test, a point outside the image fails,
