@@ -3,6 +3,7 @@
 pipeline:
   threaded: true  # run the front-end and back-end on two threads joined by a bounded queue
   queue_capacity: 4  # frames buffered between the threads
+  prefetch_frames: 4  # frames read and decoded ahead on a reader thread, overlapping image decoding with tracking (0: read in the front-end's thread)
   realtime: false  # pace frames at their timestamps like a live sensor
   max_frames: 0  # stop after this many frames (0: all)
   start_frame: 0  # skip this many frames at the start

@@ -100,6 +100,62 @@ TEST(Pipeline, SequentialAndThreadedAgree) {
                                        c.trajectory[i].T_w_b.translation()).norm());
   EXPECT_LT(rerun_diff, 1e-6);
   std::printf("sequential rerun: max position difference %.3g m\n", rerun_diff);
+  // Reading ahead on a thread (the default) changes nothing but the timing.
+  ASSERT_GT(seq.pipeline.prefetch_frames, 0);
+  SystemConfig direct = seq;
+  direct.pipeline.prefetch_frames = 0;
+  const RunResult d = runOn(ds, direct);
+  ASSERT_EQ(a.trajectory.size(), d.trajectory.size());
+  double prefetch_diff = 0;
+  for (size_t i = 0; i < a.trajectory.size(); ++i)
+    prefetch_diff = std::max(prefetch_diff, (a.trajectory[i].T_w_b.translation() -
+                                             d.trajectory[i].T_w_b.translation()).norm());
+  EXPECT_LT(prefetch_diff, 1e-6);
+}
+
+// A reader that fails at frame 20 (as on an image it cannot decode into gray): the run ends
+// with the reader's exception, with or without the threads and the read-ahead, instead of
+// std::terminate on a joinable back-end thread.
+class FailingReader : public DatasetReader {
+ public:
+  explicit FailingReader(const std::string& path) : inner_(path) {}
+  bool next(DatasetEvent* ev) override {
+    if (!inner_.next(ev)) return false;
+    if (ev->type == DatasetEvent::Type::kFrame && ev->frame.index == 20)
+      throw std::runtime_error("cam0/data/x.png: unsupported channel count 2");
+    return true;
+  }
+  const RigCalibration& calibration() const override { return inner_.calibration(); }
+  size_t numFrames() const override { return inner_.numFrames(); }
+  std::optional<std::string> groundTruthPath() const override { return inner_.groundTruthPath(); }
+  std::vector<std::string> warnings() const override { return inner_.warnings(); }
+  std::string name() const override { return inner_.name(); }
+
+ private:
+  EurocReader inner_;
+};
+
+TEST(Pipeline, ReaderErrorEndsTheRunWithItsException) {
+  sim::SimOptions o;
+  o.seed = 5;
+  o.duration_s = 6.0;
+  const std::string ds = ensureSequence("room_clean_6s_seed5", o);
+  for (bool threaded : {true, false}) {
+    for (int prefetch : {4, 0}) {
+      SystemConfig cfg = testConfig();
+      cfg.pipeline.threaded = threaded;
+      cfg.pipeline.prefetch_frames = prefetch;
+      FailingReader reader(ds);
+      Runner runner(cfg, reader.calibration());
+      EXPECT_THROW(runner.run(reader), std::runtime_error)
+          << "threaded " << threaded << " prefetch " << prefetch;
+    }
+  }
+  SystemConfig bad = testConfig();
+  bad.pipeline.prefetch_frames = -1;
+  EurocReader reader(ds);
+  Runner runner(bad, reader.calibration());
+  EXPECT_THROW(runner.run(reader), std::invalid_argument);
 }
 
 TEST(Pipeline, HeavilyDegradedSequenceCompletesAndReportsStatus) {

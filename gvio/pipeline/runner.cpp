@@ -7,10 +7,13 @@
 #include <cmath>
 #include <mutex>
 #include <optional>
+#include <memory>
+#include <stdexcept>
 #include <thread>
 
 #include "gvio/backend/estimator.hpp"
 #include "gvio/pipeline/bounded_queue.hpp"
+#include "gvio/pipeline/prefetch_reader.hpp"
 #include "gvio/pipeline/progress.hpp"
 
 namespace gvio {
@@ -210,6 +213,16 @@ RunResult Runner::run(DatasetReader& reader, const std::atomic<bool>* stop) {
       while (auto item = queue.pop()) backend.process(*item);
     });
   }
+  // An exception out of the loop below (a corrupt image file) must not leave the back-end
+  // thread joinable (std::terminate): close its queue and join it on the way out.
+  struct JoinOnExit {
+    BoundedQueue<BackendItem>& q;
+    std::thread& t;
+    ~JoinOnExit() {
+      q.close();
+      if (t.joinable()) t.join();
+    }
+  } join_on_exit{queue, backend_thread};
   auto deliver = [&](BackendItem&& item) {
     if (pc.threaded) {
       queue.push(std::move(item));
@@ -227,7 +240,13 @@ RunResult Runner::run(DatasetReader& reader, const std::atomic<bool>* stop) {
   DatasetEvent ev;
   const auto wall0 = std::chrono::steady_clock::now();
   TimerRegistry pipeline_timers;
-  while (result.frames_processed < result.frames_total && reader.next(&ev)) {
+  if (pc.prefetch_frames < 0) throw std::invalid_argument("pipeline.prefetch_frames must be >= 0");
+  // Image decoding on its own thread, ahead of the front-end (gone before reader.warnings()).
+  std::unique_ptr<PrefetchReader> prefetch;
+  if (pc.prefetch_frames > 0)
+    prefetch = std::make_unique<PrefetchReader>(reader, static_cast<size_t>(pc.prefetch_frames));
+  DatasetReader& source = prefetch ? static_cast<DatasetReader&>(*prefetch) : reader;
+  while (result.frames_processed < result.frames_total && source.next(&ev)) {
     if (stop && stop->load()) {
       result.interrupted = true;
       break;
@@ -261,6 +280,7 @@ RunResult Runner::run(DatasetReader& reader, const std::atomic<bool>* stop) {
     ++result.frames_processed;
     progress.update(result.frames_processed);
   }
+  prefetch.reset();
   if (pc.threaded) {
     queue.close();
     backend_thread.join();

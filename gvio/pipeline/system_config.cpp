@@ -7,6 +7,9 @@ void bindSystemConfig(ConfigSchema& s, SystemConfig* c) {
   s.add("pipeline.threaded", &p.threaded,
         "run the front-end and back-end on two threads joined by a bounded queue");
   s.add("pipeline.queue_capacity", &p.queue_capacity, "frames buffered between the threads");
+  s.add("pipeline.prefetch_frames", &p.prefetch_frames,
+        "frames read and decoded ahead on a reader thread, overlapping image decoding with "
+        "tracking (0: read in the front-end's thread)");
   s.add("pipeline.realtime", &p.realtime, "pace frames at their timestamps like a live sensor");
   s.add("pipeline.max_frames", &p.max_frames, "stop after this many frames (0: all)");
   s.add("pipeline.start_frame", &p.start_frame, "skip this many frames at the start");

@@ -16,6 +16,7 @@ namespace gvio {
 struct PipelineConfig {
   bool threaded = true;          // front-end and back-end on two threads (false: sequential)
   int queue_capacity = 4;        // frames buffered between the two threads
+  int prefetch_frames = 4;       // frames read and decoded ahead on a reader thread (0: none)
   bool realtime = false;         // pace frames at their timestamps (as a live sensor would)
   int max_frames = 0;            // stop after this many frames (0: all)
   int start_frame = 0;           // skip this many frames at the start

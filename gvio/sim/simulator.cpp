@@ -145,7 +145,9 @@ void writeFrame(const FrameContext& x, int k) {
   const TimeNs t0 = x.t0, frame_step = x.frame_step;
   const bool masks = x.masks;
   const int w = rig.stereo.camera(0).width(), h = rig.stereo.camera(0).height();
-  const std::vector<int> png = {cv::IMWRITE_PNG_COMPRESSION, o.png_compression};
+  const std::vector<int> png = o.png_compression < 0
+                                   ? std::vector<int>{}
+                                   : std::vector<int>{cv::IMWRITE_PNG_COMPRESSION, o.png_compression};
   cv::Mat rad, acc, depth, img;
   const TimeNs t_ns = t0 + k * frame_step;
   const double t = traj.toSec(t_ns);

@@ -37,7 +37,11 @@ struct SimOptions {
   TimeNs start_ns = 1403715273262142976LL;  // EuRoC V1_01's first stamp
   double camera_rate_hz = 20.0;
   double imu_rate_hz = 200.0;
-  int png_compression = 1;
+  // PNG encoding of the images. -1: OpenCV's fast path (SUB filter, zlib level 1, RLE), which
+  // decodes in ~2.7 ms a 752x480 image here; 0-9: that zlib level with libpng's adaptive
+  // filters (mostly Paeth), ~4.5 ms at level 1. EuRoC's own files (stored, Paeth/Average)
+  // decode in ~1.9 ms.
+  int png_compression = -1;
 };
 
 struct SimSummary {
