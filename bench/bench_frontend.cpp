@@ -176,7 +176,10 @@ void BM_LucasKanade(benchmark::State& state) {
   }
   GridDetector det(DetectorConfig{});
   const auto pts = det.detect(frames()[0].left, {});
-  const KltConfig cfg;
+  KltConfig cfg;
+  // OpenCV's kernel reads derivative images (built with the pyramid for impl=opencv); gvio's
+  // takes its gradients from the images.
+  if (state.range(0) == 0) cfg.impl = "opencv";
   const Pyramid a = buildPyramid(frames()[0].left, cfg), b = buildPyramid(frames()[1].left, cfg);
   LkParams p;
   p.kernel = kernel;
