@@ -43,21 +43,42 @@ cv::Mat forwardBackwardError(const cv::Mat& flow_fw, const cv::Mat& flow_bw, dou
   if (flow_fw.type() != CV_32FC2 || flow_bw.type() != CV_32FC2 ||
       flow_fw.size() != flow_bw.size())
     throw std::invalid_argument("forwardBackwardError: expected two CV_32FC2 of one size");
+  // sampleBilinear's rules (bounds, neighbours clamped at the last row/column), inlined and in
+  // float: this runs at every pixel of every dense stereo pair (12% of a default front-end
+  // frame with the per-pixel call in double).
+  const int cols = flow_fw.cols, rows = flow_fw.rows;
+  const float xmax = static_cast<float>(cols - 1), ymax = static_cast<float>(rows - 1);
+  const float fcap = static_cast<float>(cap);
+  const float fcap2 = fcap * fcap;
+  const uchar* bw = flow_bw.data;
+  const size_t bw_step = flow_bw.step[0];
   cv::Mat err(flow_fw.size(), CV_32FC1);
-  for (int y = 0; y < flow_fw.rows; ++y) {
+  for (int y = 0; y < rows; ++y) {
     const cv::Vec2f* f = flow_fw.ptr<cv::Vec2f>(y);
     float* e = err.ptr<float>(y);
-    for (int x = 0; x < flow_fw.cols; ++x) {
-      double b[2];
-      const Vec2 target(x + f[x][0], y + f[x][1]);
-      if (!sampleBilinear(flow_bw, target, b)) {
-        e[x] = static_cast<float>(cap);
+    // Squared errors first; the cap and the square root after, with OpenCV's SIMD loops.
+    for (int x = 0; x < cols; ++x) {
+      const float tx = static_cast<float>(x) + f[x][0], ty = static_cast<float>(y) + f[x][1];
+      // Also false for NaN.
+      if (!(tx >= 0.0f && ty >= 0.0f && tx <= xmax && ty <= ymax)) {
+        e[x] = fcap2;
         continue;
       }
-      const double ex = f[x][0] + b[0], ey = f[x][1] + b[1];
-      e[x] = static_cast<float>(std::min(cap, std::sqrt(ex * ex + ey * ey)));
+      const int x0 = std::min(static_cast<int>(tx), cols - 1);
+      const int y0 = std::min(static_cast<int>(ty), rows - 1);
+      const int x1 = std::min(x0 + 1, cols - 1), y1 = std::min(y0 + 1, rows - 1);
+      const float ax = tx - static_cast<float>(x0), ay = ty - static_cast<float>(y0);
+      const auto* r0 = reinterpret_cast<const cv::Vec2f*>(bw + static_cast<size_t>(y0) * bw_step);
+      const auto* r1 = reinterpret_cast<const cv::Vec2f*>(bw + static_cast<size_t>(y1) * bw_step);
+      const cv::Vec2f top = r0[x0] + ax * (r0[x1] - r0[x0]);
+      const cv::Vec2f bottom = r1[x0] + ax * (r1[x1] - r1[x0]);
+      const cv::Vec2f b = top + ay * (bottom - top);
+      const float ex = f[x][0] + b[0], ey = f[x][1] + b[1];
+      e[x] = ex * ex + ey * ey;
     }
   }
+  cv::min(err, fcap2, err);
+  cv::sqrt(err, err);
   return err;
 }
 

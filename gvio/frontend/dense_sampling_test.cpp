@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include <random>
 
 namespace gvio {
@@ -85,6 +87,38 @@ TEST(ForwardBackwardError, ConsistentAndInconsistentFlows) {
   EXPECT_NEAR(e2.at<float>(10, 10), 1.0, 1e-6);
   const cv::Mat e3 = forwardBackwardError(f, bad, 0.5);
   EXPECT_FLOAT_EQ(e3.at<float>(10, 10), 0.5f);  // clamped
+}
+
+// At sub-pixel targets, near and beyond the borders and for a NaN flow, the error equals
+// |f(x) + b(x + f(x))| with b sampled by sampleBilinear (the definition), to float rounding.
+TEST(ForwardBackwardError, MatchesBilinearSamplingOfTheBackwardFlow) {
+  const int w = 37, h = 23;
+  cv::Mat f(h, w, CV_32FC2), b(h, w, CV_32FC2);
+  cv::RNG rng(3);
+  rng.fill(f, cv::RNG::UNIFORM, -4.0, 4.0);
+  rng.fill(b, cv::RNG::UNIFORM, -4.0, 4.0);
+  f.at<cv::Vec2f>(5, 5) = cv::Vec2f(std::nanf(""), 0.0f);
+  f.at<cv::Vec2f>(6, 6) = cv::Vec2f(w - 1 - 6, h - 1 - 6);  // exactly the last pixel
+  const double cap = 5.0;
+  const cv::Mat e = forwardBackwardError(f, b, cap);
+  int inside = 0, capped = 0;
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      const cv::Vec2f v = f.at<cv::Vec2f>(y, x);
+      double s[2];
+      double ref = cap;
+      if (sampleBilinear(b, Vec2(x + v[0], y + v[1]), s)) {
+        ref = std::min(cap, std::hypot(v[0] + s[0], v[1] + s[1]));
+        ++inside;
+      } else {
+        ++capped;
+      }
+      ASSERT_NEAR(e.at<float>(y, x), ref, 1e-4) << x << ", " << y;
+    }
+  }
+  EXPECT_GT(inside, w * h / 2);
+  EXPECT_GT(capped, 10);
+  EXPECT_FLOAT_EQ(e.at<float>(5, 5), static_cast<float>(cap));  // NaN flow
 }
 
 TEST(SampleDenseMatches, FlowAndUncertaintyAtFeatures) {
