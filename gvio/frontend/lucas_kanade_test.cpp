@@ -150,6 +150,54 @@ TEST(LucasKanade, PyramidsWithAndWithoutDerivativesTrackTheSame) {
   EXPECT_GT(ok, pts.size() * 9 / 10);
 }
 
+// A pyramid whose padded levels live in buffers of exactly their size (OpenCV's allocator
+// leaves slack after each image, where an over-read would go unnoticed): a read past a
+// level's last padded row ends outside its heap block, which the debug-asan preset reports.
+struct ExactPyramid {
+  std::vector<std::vector<uint8_t>> store;
+  std::vector<cv::Mat> levels;
+};
+ExactPyramid exactCopy(const std::vector<cv::Mat>& pyr) {
+  ExactPyramid e;
+  for (const cv::Mat& m : pyr) {
+    cv::Size whole;
+    cv::Point ofs;
+    m.locateROI(whole, ofs);
+    cv::Mat full = m;
+    full.adjustROI(ofs.y, whole.height - m.rows - ofs.y, ofs.x, whole.width - m.cols - ofs.x);
+    e.store.emplace_back(full.total() * full.elemSize());
+    cv::Mat copy(full.size(), full.type(), e.store.back().data());
+    full.copyTo(copy);
+    e.levels.push_back(copy(cv::Rect(ofs.x, ofs.y, m.cols, m.rows)));
+  }
+  return e;
+}
+
+// Windows at the extreme positions the kernel accepts (top-left corner W px outside the
+// image, or on its last pixel), on pyramids padded exactly lkPaddingFor(W) and stored
+// without slack: every read stays inside the buffers.
+TEST(LucasKanade, ExtremeWindowPositionsStayInsideTheBuffers) {
+  const cv::Mat img = test::inflightFrames()[0].left;
+  for (int win : {8, 9, 14, 15, 17, 21, 30}) {
+    const ExactPyramid pa = exactCopy(pyramid(img, lkPaddingFor(win), 2, false));
+    ASSERT_TRUE(lkPyramidFits(pa.levels, win));
+    const float half = (win - 1) * 0.5f, x_hi = img.cols - 1 + half + 0.3f,
+                y_hi = img.rows - 1 + half + 0.3f, lo = -win + half + 0.3f;
+    const std::vector<cv::Point2f> pts{{lo, lo}, {x_hi, lo}, {lo, y_hi}, {x_hi, y_hi}, {100, 100}};
+    for (LkKernel k : {LkKernel::kPortable, LkKernel::kAvx2, LkKernel::kAvx512}) {
+      if (!lkKernelAvailable(k)) continue;
+      LkParams prm;
+      prm.win_px = win, prm.kernel = k, prm.max_level = 2, prm.use_initial = true;
+      LkRun r;
+      r.pts = pts;  // start the target windows at the same extremes
+      lucasKanadePyr(pa.levels, pa.levels, pts, &r.pts, &r.st, prm);
+      ASSERT_EQ(r.st.size(), pts.size());
+      EXPECT_EQ(r.st[4], 1) << "win " << win << " kernel " << static_cast<int>(k);
+      EXPECT_NEAR(r.pts[4].x, 100, 1e-3);
+    }
+  }
+}
+
 // Status: a textureless window fails the eigenvalue test, a point outside the image fails,
 // and an under-padded pyramid is refused rather than read out of bounds.
 TEST(LucasKanade, RejectsFlatWindowsPointsOutsideAndShortPadding) {
