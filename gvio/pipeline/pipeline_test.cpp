@@ -306,7 +306,11 @@ TEST(Pipeline, InterruptedRunWritesValidPartialOutputs) {
   const std::string ds = ensureSequence("room_clean_6s_seed5", o);
   std::atomic<bool> stop{false};
   StoppingReader reader(ds, 60, &stop);
-  Runner runner(testConfig(), reader.calibration());
+  // The stop is raised by the reader when it reads frame 61: read in step with the front-end
+  // (a reader thread would read, and raise it, a few frames ahead of the processing).
+  SystemConfig run_cfg = testConfig();
+  run_cfg.pipeline.prefetch_frames = 0;
+  Runner runner(run_cfg, reader.calibration());
   const RunResult r = runner.run(reader, &stop);
   EXPECT_TRUE(r.interrupted);
   EXPECT_FALSE(r.success);
