@@ -46,7 +46,7 @@ frontend:
     preset: "fast"  # OpenCV DIS optical flow preset (ultrafast|fast|medium)
     finest_scale: -1  # DIS finest scale (0 = full resolution; -1 = preset)
     grad_desc_iters: -1  # DIS gradient descent iterations (-1 = preset)
-    var_refine_iters: -1  # DIS variational refinement iterations (0 = off; -1 = preset)
+    var_refine_iters: 0  # DIS variational refinement iterations (0 = off: sharper flow at the features; -1 = preset)
     fb_cap_px: 8.0  # left-right consistency error is clamped here before min-max normalization (px)
     norm_eps: 1e-06  # epsilon of the min-max normalization (paper eq. 6)
   stereo:
@@ -154,6 +154,7 @@ mapping:
   enabled: false  # build the uncertainty-aware Gaussian map (map.ply)
   matcher: "dense"  # dense stereo matcher per keyframe (gated by the front-end's verifier) (dense|searaft)
   dense_finest_scale: 1  # DIS finest pyramid level of the keyframe flow (-1 = frontend.dense.finest_scale)
+  dense_var_refine_iters: 5  # DIS variational refinement iterations of the keyframe flow (-1 = frontend.dense.var_refine_iters)
   stride_px: 4  # grid step of the sampled left pixels (px)
   border_px: 4  # no samples closer than this to the border (px)
   min_depth_m: 0.2  # nearest kept point (left camera z, m)

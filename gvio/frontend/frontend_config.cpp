@@ -42,7 +42,8 @@ void bindFrontendConfig(ConfigSchema& s, FrontendConfig* c, const std::string& p
   s.add(p + "dense.finest_scale", &n.finest_scale, "DIS finest scale (0 = full resolution; -1 = preset)");
   s.add(p + "dense.grad_desc_iters", &n.grad_desc_iters, "DIS gradient descent iterations (-1 = preset)");
   s.add(p + "dense.var_refine_iters", &n.var_refine_iters,
-        "DIS variational refinement iterations (0 = off; -1 = preset)");
+        "DIS variational refinement iterations (0 = off: sharper flow at the features; -1 = "
+        "preset)");
   s.add(p + "dense.fb_cap_px", &n.fb_cap_px,
         "left-right consistency error is clamped here before min-max normalization (px)");
   s.add(p + "dense.norm_eps", &n.norm_eps, "epsilon of the min-max normalization (paper eq. 6)");

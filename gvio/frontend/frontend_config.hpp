@@ -59,7 +59,11 @@ struct DenseConfig {
   // Overrides of the preset (-1 keeps the preset's value).
   int finest_scale = -1;        // finest pyramid level DIS computes (0 = full resolution)
   int grad_desc_iters = -1;     // gradient descent iterations per patch
-  int var_refine_iters = -1;    // variational refinement iterations (0 = off)
+  // Variational refinement iterations (0 = off; -1 = the preset's, 5 for fast/medium). Off
+  // for tracking: the smoothed flow is less accurate at corners, where features sit (mean ATE
+  // over 11 sequences 0.0037-0.0038 m without it, 0.0043 with it; docs/frontend.md), and
+  // the front-end costs ~25% less. The mapper keeps it (mapping.dense_var_refine_iters).
+  int var_refine_iters = 0;
   double fb_cap_px = 8.0;         // consistency error clamped here before normalization (eq. 6)
   double norm_eps = 1e-6;         // epsilon of eq. 6
 };

@@ -20,6 +20,7 @@ KeyframeStereo::KeyframeStereo(const MappingConfig& cfg, const FrontendConfig& f
                                 "'");
   FrontendConfig fe_map = fe;
   if (cfg.dense_finest_scale >= 0) fe_map.dense.finest_scale = cfg.dense_finest_scale;
+  if (cfg.dense_var_refine_iters >= 0) fe_map.dense.var_refine_iters = cfg.dense_var_refine_iters;
   matcher_ = makeStereoMatcher(cfg.matcher, fe_map, calib, learned);
   // The front-end's gates (eq. 7 and the uncertainty gate) with the mapping's depth range.
   VerifierConfig v = fe.verifier;

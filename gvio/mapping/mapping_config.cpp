@@ -11,6 +11,9 @@ void bindMappingConfig(ConfigSchema& s, MappingConfig* c, const std::string& pre
               "dense stereo matcher per keyframe (gated by the front-end's verifier)");
   s.add(p + "dense_finest_scale", &c->dense_finest_scale,
         "DIS finest pyramid level of the keyframe flow (-1 = frontend.dense.finest_scale)");
+  s.add(p + "dense_var_refine_iters", &c->dense_var_refine_iters,
+        "DIS variational refinement iterations of the keyframe flow (-1 = "
+        "frontend.dense.var_refine_iters)");
   s.add(p + "stride_px", &c->stride_px, "grid step of the sampled left pixels (px)");
   s.add(p + "border_px", &c->border_px, "no samples closer than this to the border (px)");
   s.add(p + "min_depth_m", &c->min_depth_m, "nearest kept point (left camera z, m)");

@@ -17,6 +17,9 @@ struct MappingConfig {
   // mapping affords half resolution (1) where tracking uses the preset's quarter (2): the
   // median relative depth error on the simulated room drops from 1.4% to 0.8% (docs/mapping.md).
   int dense_finest_scale = 1;
+  // DIS variational refinement of the keyframe flow (-1: the front-end's, which turns it off
+  // for tracking). The map samples the flow densely, where the smoothing helps: the preset's 5.
+  int dense_var_refine_iters = 5;
   int stride_px = 4;         // grid step of the sampled left pixels
   int border_px = 4;         // no samples closer than this to the image border
   double min_depth_m = 0.2;  // depth range of kept points (left camera z)
