@@ -13,7 +13,7 @@ namespace gvio {
 namespace {
 
 // Window buffers of one point: the interpolated patch P (window + a 1 px ring, for the
-// gradients), the template I and its gradients, rows of kStride floats.
+// gradients), the template I and its gradients: rows of `stride` floats.
 struct Window {
   std::vector<float> P, I, gx, gy;
   int W = 0, stride = 0;
