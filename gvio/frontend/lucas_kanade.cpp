@@ -114,8 +114,10 @@ using T = V;
 #pragma GCC push_options
 #pragma GCC target("avx512f,avx512bw,fma")
 #pragma GCC diagnostic push
-// GCC 12 false positive inside its own avx512fintrin.h (the undefined pass-through operand).
+// GCC 12 false positive inside its own avx512fintrin.h (the undefined pass-through operand
+// of _mm512_reduce_add_ps's extracts), reported as "maybe" or as certain depending on inlining.
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#pragma GCC diagnostic ignored "-Wuninitialized"
 namespace avx512 {
 struct V {
   static constexpr int kLanes = 16;

@@ -51,21 +51,22 @@ inline void templateChunk(const float* P, int W, int stride, int x, int valid, f
   alignas(64) float keep[U::kLanes];
   for (int l = 0; l < U::kLanes; ++l) keep[l] = l < valid ? 1.0f / 32 : 0.0f;
   const F m = U::loadu(keep), three = U::set1(3.0f), ten = U::set1(10.0f);
-  // Per patch row: the x-difference D and the x-smoothing S at the chunk's columns.
-  auto rowAt = [&](int y, F* D, F* S, F* C) {
+  // Per patch row: the x-difference D and the x-smoothing S at the chunk's columns; returns
+  // the pixels themselves (the template row).
+  auto rowAt = [&](int y, F* D, F* S) {
     const float* q = P + y * stride + x;  // patch column x = window column x - 1
     const F l = U::loadu(q), c = U::loadu(q + 1), r = U::loadu(q + 2);
     *D = U::sub(r, l);
     *S = U::fmadd(ten, c, U::mul(three, U::add(l, r)));
-    *C = c;
+    return c;
   };
-  F D0, S0, C0, D1, S1, C1;
-  rowAt(0, &D0, &S0, &C0);
-  rowAt(1, &D1, &S1, &C1);
+  F D0, S0, D1, S1;
+  rowAt(0, &D0, &S0);
+  F C1 = rowAt(1, &D1, &S1);
   F a11 = U::zero(), a12 = U::zero(), a22 = U::zero();
   for (int y = 0; y < W; ++y) {
-    F D2, S2, C2;
-    rowAt(y + 2, &D2, &S2, &C2);
+    F D2, S2;
+    const F C2 = rowAt(y + 2, &D2, &S2);
     const F gx = U::mul(U::fmadd(ten, D1, U::mul(three, U::add(D0, D2))), m);
     const F gy = U::mul(U::sub(S2, S0), m);
     const int o = y * stride + x;
@@ -77,7 +78,6 @@ inline void templateChunk(const float* P, int W, int stride, int x, int valid, f
     a22 = U::fmadd(gy, gy, a22);
     D0 = D1, S0 = S1, D1 = D2, S1 = S2, C1 = C2;
   }
-  (void)C0;
   h[0] += U::hsum(a11), h[1] += U::hsum(a12), h[2] += U::hsum(a22);
 }
 
