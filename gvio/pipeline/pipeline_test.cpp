@@ -55,6 +55,21 @@ AteResult ateOf(const std::string& dataset, const RunResult& r) {
   return evaluateAte(readTrajectory(*reader.groundTruthPath()), r.trajectory);
 }
 
+// A reader that forwards everything to an EurocReader; tests override next().
+class ForwardingReader : public DatasetReader {
+ public:
+  explicit ForwardingReader(const std::string& ds) : inner_(ds) {}
+  bool next(DatasetEvent* e) override { return inner_.next(e); }
+  const RigCalibration& calibration() const override { return inner_.calibration(); }
+  size_t numFrames() const override { return inner_.numFrames(); }
+  std::optional<std::string> groundTruthPath() const override { return inner_.groundTruthPath(); }
+  std::vector<std::string> warnings() const override { return inner_.warnings(); }
+  std::string name() const override { return inner_.name(); }
+
+ protected:
+  EurocReader inner_;
+};
+
 TEST(Pipeline, CleanRoomSequenceIsAccurate) {
   sim::SimOptions o;
   o.seed = 11;
@@ -116,23 +131,15 @@ TEST(Pipeline, SequentialAndThreadedAgree) {
 // A reader that fails at frame 20 (as on an image it cannot decode into gray): the run ends
 // with the reader's exception, with or without the threads and the read-ahead, instead of
 // std::terminate on a joinable back-end thread.
-class FailingReader : public DatasetReader {
+class FailingReader : public ForwardingReader {
  public:
-  explicit FailingReader(const std::string& path) : inner_(path) {}
+  using ForwardingReader::ForwardingReader;
   bool next(DatasetEvent* ev) override {
     if (!inner_.next(ev)) return false;
     if (ev->type == DatasetEvent::Type::kFrame && ev->frame.index == 20)
       throw std::runtime_error("cam0/data/x.png: unsupported channel count 2");
     return true;
   }
-  const RigCalibration& calibration() const override { return inner_.calibration(); }
-  size_t numFrames() const override { return inner_.numFrames(); }
-  std::optional<std::string> groundTruthPath() const override { return inner_.groundTruthPath(); }
-  std::vector<std::string> warnings() const override { return inner_.warnings(); }
-  std::string name() const override { return inner_.name(); }
-
- private:
-  EurocReader inner_;
 };
 
 TEST(Pipeline, ReaderErrorEndsTheRunWithItsException) {
@@ -215,21 +222,6 @@ TEST(Pipeline, DynamicSceneStandstillDoesNotDrift) {
   EXPECT_EQ(r.backend_health.static_speed_violations, 0);
   EXPECT_EQ(r.health.status, "ok");
 }
-
-// A reader that forwards everything to an EurocReader; tests override next().
-class ForwardingReader : public DatasetReader {
- public:
-  explicit ForwardingReader(const std::string& ds) : inner_(ds) {}
-  bool next(DatasetEvent* e) override { return inner_.next(e); }
-  const RigCalibration& calibration() const override { return inner_.calibration(); }
-  size_t numFrames() const override { return inner_.numFrames(); }
-  std::optional<std::string> groundTruthPath() const override { return inner_.groundTruthPath(); }
-  std::vector<std::string> warnings() const override { return inner_.warnings(); }
-  std::string name() const override { return inner_.name(); }
-
- protected:
-  EurocReader inner_;
-};
 
 // Stops after `stop_after` frames, like Ctrl-C would.
 class StoppingReader : public ForwardingReader {

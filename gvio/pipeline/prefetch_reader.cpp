@@ -5,7 +5,7 @@
 namespace gvio {
 
 PrefetchReader::PrefetchReader(DatasetReader& inner, size_t frames_ahead)
-    : inner_(inner), frames_ahead_(frames_ahead), queue_(frames_ahead) {
+    : inner_(inner), queue_(frames_ahead) {
   if (frames_ahead == 0) throw std::invalid_argument("PrefetchReader: frames_ahead must be > 0");
   thread_ = std::thread([this] { readLoop(); });
 }

@@ -37,8 +37,6 @@ class PrefetchReader : public DatasetReader {
   std::vector<std::string> warnings() const override;
   std::string name() const override { return inner_.name(); }
 
-  size_t framesAhead() const { return frames_ahead_; }
-
  private:
   // The events up to and including one frame (or the last events before the end), and what
   // ended the read: nothing, the end of the data, or an exception.
@@ -50,7 +48,6 @@ class PrefetchReader : public DatasetReader {
   void readLoop();
 
   DatasetReader& inner_;
-  const size_t frames_ahead_;
   BoundedQueue<Batch> queue_;
   std::thread thread_;
   std::atomic<bool> finished_{false};

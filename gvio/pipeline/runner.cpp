@@ -195,6 +195,8 @@ RunResult Runner::run(DatasetReader& reader, const std::atomic<bool>* stop) {
   result.frames_total =
       pc.max_frames > 0 ? std::min<size_t>(available, pc.max_frames) : available;
 
+  if (pc.prefetch_frames < 0) throw std::invalid_argument("pipeline.prefetch_frames must be >= 0");
+
   std::unique_ptr<StereoMatcher> matcher;
   if (cfg_.frontend.stereo.matcher == "searaft")
     matcher = makeStereoMatcher("searaft", cfg_.frontend, rig_.stereo, learned_stereo_);
@@ -240,7 +242,6 @@ RunResult Runner::run(DatasetReader& reader, const std::atomic<bool>* stop) {
   DatasetEvent ev;
   const auto wall0 = std::chrono::steady_clock::now();
   TimerRegistry pipeline_timers;
-  if (pc.prefetch_frames < 0) throw std::invalid_argument("pipeline.prefetch_frames must be >= 0");
   // Image decoding on its own thread, ahead of the front-end (gone before reader.warnings()).
   std::unique_ptr<PrefetchReader> prefetch;
   if (pc.prefetch_frames > 0)
