@@ -7,11 +7,13 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <map>
 #include <sstream>
 
+#include "apps/bench_suite.hpp"
 #include "apps/commands.hpp"
 #include "apps/run_common.hpp"
 #include "gvio/io/dataset_catalog.hpp"
@@ -59,7 +61,16 @@ struct Cell {
   int runs = 0, failures = 0;
   std::map<std::string, double> timing_sum;  // mean ms per timer, summed over runs
   double fps_sum = 0;
+  double ms_frame_sum = 0;  // whole-process wall ms per processed frame, summed over runs
 };
+
+// A sequence counts against a config when any run failed or the mean ATE exceeds 10 cm.
+bool cellIsBad(const Cell& c) {
+  if (c.failures > 0 || c.ate.empty()) return true;
+  double m = 0;
+  for (double a : c.ate) m += a;
+  return m / c.ate.size() > 0.10;
+}
 
 std::string fmtAte(const Cell& c) {
   if (c.ate.empty()) return "X";
@@ -71,6 +82,47 @@ std::string fmtAte(const Cell& c) {
   return b;
 }
 
+struct SuiteOptions {
+  std::string suite, cache, half = "all";
+  std::vector<std::string> only;
+  bool generate_only = false;
+};
+
+std::string defaultSuiteCache(const std::string& suite_name) {
+  fs::path base;
+  if (const char* env = std::getenv("GVIO_CACHE_DIR")) base = env;
+  else if (const char* home = std::getenv("HOME")) base = fs::path(home) / ".cache" / "gvio";
+  else base = fs::temp_directory_path() / "gvio-cache";
+  return (base / ("suite-" + suite_name)).string();
+}
+
+// The sequences to run: --datasets resolved by the catalog, then the suite's sequences
+// (simulated into the cache when missing; grouped by half). A suite without --configs brings
+// its own rows.
+std::vector<CatalogEntry> benchEntries(const std::string& datasets, const std::string& root,
+                                       const SuiteOptions& so, std::vector<std::string>* cfg_specs,
+                                       std::vector<std::string>* missing,
+                                       const std::atomic<bool>* stop) {
+  if (datasets.empty() && so.suite.empty()) throw std::runtime_error("bench: give --datasets or --suite");
+  std::vector<CatalogEntry> entries;
+  if (!datasets.empty()) {
+    entries = resolveDatasets(split(datasets, ','), root, missing);
+    for (const auto& m : *missing) std::fprintf(stderr, "bench: not found under '%s': %s\n", root.c_str(), m.c_str());
+  }
+  if (!so.suite.empty()) {
+    const Suite suite = loadSuite(so.suite, configDir());
+    if (cfg_specs->empty()) *cfg_specs = suite.configs;
+    const std::string cache = so.cache.empty() ? defaultSuiteCache(suite.name) : so.cache;
+    const std::string shared = suiteSharedDir(configDir());
+    for (const auto& s : selectSequences(suite, so.half, so.only)) {
+      if (stop->load()) break;
+      entries.push_back({s.half, s.name, s.name, ensureSuiteSequence(s, cache, shared)});
+    }
+  }
+  if (entries.empty()) throw std::runtime_error("bench: none of the datasets was found");
+  return entries;
+}
+
 }  // namespace
 
 void addBench(CLI::App& app, ExitCode* rc) {
@@ -80,28 +132,50 @@ void addBench(CLI::App& app, ExitCode* rc) {
   auto runs = std::make_shared<int>(1);
   auto out = std::make_shared<std::string>();
   auto root = std::make_shared<std::string>();
+  auto suite_opts = std::make_shared<SuiteOptions>();
   cmd->add_option("--datasets", *datasets,
                   "comma-separated dataset paths or names: euroc, viode, 4seasons, tumvi, paper "
                   "(= the paper's table), or single sequences (MH_01_easy/MH01, city_day/0_none/cd-n, "
-                  "oldtown_<date>/ot1, room1)")
-      ->required();
+                  "oldtown_<date>/ot1, room1)");
   cmd->add_option("--root", *root, "folder holding the standard downloads (for dataset names)");
+  cmd->add_option("--suite", suite_opts->suite,
+                  "a named suite of simulated sequences (configs/suites/<name>.yaml, e.g. 'hard') "
+                  "or a suite file; generated into --cache on first use");
+  cmd->add_option("--cache", suite_opts->cache,
+                  "where suite sequences are kept (default $GVIO_CACHE_DIR or ~/.cache/gvio, "
+                  "then suite-<name>)");
+  cmd->add_option("--half", suite_opts->half, "suite half to run: all | tune | test")
+      ->capture_default_str();
+  cmd->add_option("--only", suite_opts->only, "run only these suite sequences (comma-separated)")
+      ->delimiter(',');
+  cmd->add_flag("--generate-only", suite_opts->generate_only,
+                "simulate the suite's missing sequences and stop");
   cmd->add_option("--configs", *configs,
                   "comma-separated configs: 'default', a preset .yaml, or "
-                  "'label:key=value;key=value' (overrides on the default preset)")
-      ->delimiter(',')
-      ->required();
+                  "'label:key=value;key=value' (overrides on the default preset); "
+                  "default with --suite: the suite's rows")
+      ->delimiter(',');
+  auto extra = std::make_shared<std::vector<std::string>>();
+  cmd->add_option("--set", *extra, "key=value appended to every config (repeatable)");
   cmd->add_option("--runs", *runs, "runs per combination")->check(CLI::PositiveNumber);
   cmd->add_option("--out", *out, "output folder")->required();
   cmd->callback([=] {
     const auto* stop = installStopHandler();
+    std::vector<std::string> missing;
+    std::vector<std::string> cfg_specs = *configs;
+    const std::vector<CatalogEntry> entries =
+        benchEntries(*datasets, *root, *suite_opts, &cfg_specs, &missing, stop);
+    if (suite_opts->generate_only) {
+      std::printf("bench: %zu suite sequences ready\n", entries.size());
+      return;
+    }
+    if (cfg_specs.empty()) throw std::runtime_error("bench: --configs is required (or a --suite with configs)");
     fs::create_directories(*out);
     std::vector<BenchConfig> cfgs;
-    for (const auto& s : *configs) cfgs.push_back(parseConfigSpec(s));
-    std::vector<std::string> missing;
-    const std::vector<CatalogEntry> entries = resolveDatasets(split(*datasets, ','), *root, &missing);
-    for (const auto& m : missing) std::fprintf(stderr, "bench: not found under '%s': %s\n", root->c_str(), m.c_str());
-    if (entries.empty()) throw std::runtime_error("bench: none of the datasets was found");
+    for (const auto& s : cfg_specs) {
+      cfgs.push_back(parseConfigSpec(s));
+      for (const auto& kv : *extra) cfgs.back().overrides.push_back(kv);
+    }
     std::vector<std::string> sets;
     std::map<std::string, std::string> label_of;  // path -> column label
     for (const auto& e : entries) {
@@ -131,6 +205,8 @@ void addBench(CLI::App& app, ExitCode* rc) {
           for (const auto& [name, t] : o.result.timers.snapshot()) cell.timing_sum[name] += t.mean_ms;
           const double fps = o.result.wall_s > 0 ? o.result.frames_processed / o.result.wall_s : 0;
           cell.fps_sum += fps;
+          if (o.result.frames_processed > 0)
+            cell.ms_frame_sum += 1e3 * o.result.wall_s / o.result.frames_processed;
           raw << ds_name << "," << c.label << "," << r << "," << ok << "," << ate << ","
               << o.result.frames_total << "," << o.result.frames_with_pose << ","
               << o.result.failures << "," << fps << "," << o.result.wall_s << "\n";
@@ -146,15 +222,15 @@ void addBench(CLI::App& app, ExitCode* rc) {
       md << " " << label_of[ds] << " |";
       csv << "," << label_of[ds];
     }
-    md << " mean | success |\n|---|";
-    csv << ",mean,success_rate\n";
-    for (size_t i = 0; i < sets.size() + 2; ++i) md << "---|";
+    md << " mean | success | > 10 cm |\n|---|";
+    csv << ",mean,success_rate,over_10cm\n";
+    for (size_t i = 0; i < sets.size() + 3; ++i) md << "---|";
     md << "\n";
     for (const auto& c : cfgs) {
       md << "| " << c.label << " |";
       csv << c.label;
       double sum = 0;
-      int n = 0, ok_runs = 0, all_runs = 0;
+      int n = 0, ok_runs = 0, all_runs = 0, bad = 0;
       for (const auto& ds : sets) {
         const Cell& cell = cells[{label_of[ds], c.label}];
         md << " " << fmtAte(cell) << " |";
@@ -162,12 +238,14 @@ void addBench(CLI::App& app, ExitCode* rc) {
         for (double a : cell.ate) sum += a, ++n;
         ok_runs += cell.runs - cell.failures;
         all_runs += cell.runs;
+        if (cellIsBad(cell)) ++bad;
       }
       char b[96];
-      std::snprintf(b, sizeof(b), " %s | %d/%d |", n ? std::to_string(sum / n).substr(0, 6).c_str() : "X",
-                    ok_runs, all_runs);
+      std::snprintf(b, sizeof(b), " %s | %d/%d | %d |", n ? std::to_string(sum / n).substr(0, 6).c_str() : "X",
+                    ok_runs, all_runs, bad);
       md << b << "\n";
-      csv << "," << (n ? std::to_string(sum / n) : "X") << "," << (all_runs ? double(ok_runs) / all_runs : 0) << "\n";
+      csv << "," << (n ? std::to_string(sum / n) : "X") << "," << (all_runs ? double(ok_runs) / all_runs : 0)
+          << "," << bad << "\n";
     }
     // Table I: the same cells grouped by dataset, each group followed by its mean and success
     // rate, as in the paper's unified table.
@@ -232,7 +310,8 @@ void addBench(CLI::App& app, ExitCode* rc) {
     const std::string legend =
         "\nATE RMSE in metres after SE(3) alignment, mean over successful runs; "
         "X: every run failed; *: some runs failed (success = poses for >= 90% of frames). "
-        "Group means are over the sequences with a successful run; SR = successful runs / runs.\n";
+        "Group means are over the sequences with a successful run; SR = successful runs / runs; "
+        "> 10 cm (table.md): sequences with a failed run or a mean ATE above 0.10 m.\n";
     std::string not_found;
     for (const auto& m : missing) not_found += (not_found.empty() ? "" : ", ") + m;
     md << legend;
@@ -252,6 +331,17 @@ void addBench(CLI::App& app, ExitCode* rc) {
         v.first += sum;
         v.second += cell.runs;
       }
+    tmd << "| whole process (wall ms a frame) |";
+    for (const auto& c : cfgs) {
+      double sum = 0;
+      int n = 0;
+      for (const auto& [key, cell] : cells)
+        if (key.second == c.label) sum += cell.ms_frame_sum, n += cell.runs;
+      char b[32];
+      std::snprintf(b, sizeof(b), n ? " %.2f |" : " - |", n ? sum / n : 0.0);
+      tmd << b;
+    }
+    tmd << "\n";
     for (const auto& [name, per_cfg] : rows) {
       tmd << "| " << name << " |";
       for (const auto& c : cfgs) {
