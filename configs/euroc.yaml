@@ -42,6 +42,7 @@ frontend:
     min_eig: 0.0001  # KLT minimum eigenvalue of the window's gradient matrix
     impl: "gvio"  # Lucas-Kanade kernel: gvio (float; AVX2 or AVX-512 where the CPU has them) or OpenCV's calcOpticalFlowPyrLK (gvio|opencv)
     normalize_brightness: false  # scale each image to a fixed mean/std before KLT (global gain/offset invariance)
+    gain_compensation: false  # per-window gain compensation in gvio's LK kernel (exposure steps, flicker, left/right gain)
   dense:
     preset: "fast"  # OpenCV DIS optical flow preset (ultrafast|fast|medium)
     finest_scale: -1  # DIS finest scale (0 = full resolution; -1 = preset)

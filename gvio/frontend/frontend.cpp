@@ -48,6 +48,9 @@ Frontend::Frontend(const FrontendConfig& cfg, const StereoCalibration& calib,
       matcher_(matcher ? std::move(matcher) : makeStereoMatcher(cfg.stereo.matcher, cfg, calib)),
       verifier_(cfg.verifier, calib) {
   R_c1_c0_ = calib_.T_c1_c0().rotation();
+  if (cfg_.klt.gain_compensation && cfg_.klt.impl != "gvio")
+    throw std::invalid_argument(
+        "frontend.klt.gain_compensation=true needs frontend.klt.impl=gvio (OpenCV's kernel has none)");
   const std::string& tt = cfg_.temporal.tracker;
   if (tt == "dense") {
     temporal_flow_ = temporal_flow ? std::move(temporal_flow) : std::make_unique<DisFlow>(cfg_.dense);

@@ -35,6 +35,8 @@ void bindFrontendConfig(ConfigSchema& s, FrontendConfig* c, const std::string& p
               "OpenCV's calcOpticalFlowPyrLK");
   s.add(p + "klt.normalize_brightness", &k.normalize_brightness,
         "scale each image to a fixed mean/std before KLT (global gain/offset invariance)");
+  s.add(p + "klt.gain_compensation", &k.gain_compensation,
+        "per-window gain compensation in gvio's LK kernel (exposure steps, flicker, left/right gain)");
 
   DenseConfig& n = c->dense;
   s.addChoice(p + "dense.preset", &n.preset, {"ultrafast", "fast", "medium"},

@@ -47,6 +47,11 @@ struct KltConfig {
   // difference) do not break the tracks. Off by default: a global statistic also moves when
   // the content changes (occlusions, new scene parts), which biases otherwise good tracks.
   bool normalize_brightness = false;
+  // Per-window gain compensation in gvio's kernel (LkParams::gain_compensation): each window
+  // matches alpha J to I with alpha = sum I / sum J, so exposure steps, flicker and left/right
+  // gain differences neither break nor bias the tracks; local, so content changes elsewhere in
+  // the image do not move it. Needs impl = gvio.
+  bool gain_compensation = false;
   // Lucas-Kanade kernel: gvio's float/SIMD one (lucas_kanade.hpp, ~2x faster) or OpenCV's
   // calcOpticalFlowPyrLK (the same algorithm in fixed point).
   std::string impl = "gvio";

@@ -55,10 +55,13 @@ void trackPass(const Pyramid& from, const Pyramid& to, const std::vector<cv::Poi
     LkParams lk;
     lk.win_px = win_px, lk.max_level = L, lk.max_iters = cfg.max_iters, lk.eps = cfg.eps,
     lk.min_eig = cfg.min_eig, lk.use_initial = init != nullptr;
+    lk.gain_compensation = cfg.gain_compensation;
     lucasKanadePyr(from, to, p0, &p1, &st_fw, lk);
     lk.max_level = std::min(1, L), lk.use_initial = true;
     lucasKanadePyr(to, from, p1, &back, &st_bw, lk);
   } else {
+    if (cfg.gain_compensation)
+      throw std::invalid_argument("frontend.klt.gain_compensation needs frontend.klt.impl=gvio");
     const cv::Size win(win_px, win_px);
     const cv::TermCriteria term(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, cfg.max_iters,
                                 cfg.eps);

@@ -27,6 +27,10 @@ struct Window {
   }
 };
 
+// Lane masks: loadu(kLaneMask + 16 - v) holds 1 in lanes 0 ... v - 1 and 0 above (v <= 16).
+alignas(64) constexpr float kLaneMask[32] = {1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1,
+                                            0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0};
+
 struct Level {
   const uint8_t* img = nullptr;  // pixel (0, 0)
   size_t img_step = 0;           // in bytes

@@ -7,7 +7,8 @@
 // vectors (AVX2/FMA or AVX-512 where the CPU has them; a portable version elsewhere). Per
 // point and level: the template is interpolated once with a 1 px ring, its Scharr gradients
 // (OpenCV's) are taken from it and give the 2x2 normal matrix; each iteration samples the
-// target window bilinearly, forms b = sum (J - I) grad I and steps by -A^-1 b.
+// target window bilinearly, forms b = sum (J - I) grad I and steps by -A^-1 b (with gain
+// compensation: b = sum (alpha J - I) grad I, alpha = sum I / sum J over the window).
 // 1.7-2.2x faster than OpenCV 4.6's SSE2 kernel at 8-9 px windows, ~4x at 21 px, one thread
 // (docs/frontend.md, "Speed").
 #include <opencv2/core.hpp>
@@ -28,6 +29,10 @@ struct LkParams {
   double eps = 0.03;       // stop when the step is shorter than this (px)
   double min_eig = 1e-4;   // OpenCV's minimum eigenvalue (of the window's gradient matrix / N)
   bool use_initial = false;  // start from *next instead of the previous positions
+  // Gain compensation: each iteration minimises sum (alpha J - I)^2 with alpha = sum I / sum J
+  // over the window, so a brightness scale between the two images (auto-exposure, flicker,
+  // left/right gain) does not bias or break the track.
+  bool gain_compensation = false;
   // Tests force a kernel to compare them.
   LkKernel kernel = LkKernel::kAuto;
 };

@@ -46,11 +46,13 @@ inline void patchChunk(const Level& A, int ix, int iy, int W, int stride, int x,
 // products added to h (A11, A12, A22). `valid`: lanes inside the window.
 template <class U>
 inline void templateChunk(const float* P, int W, int stride, int x, int valid, float* Ib,
-                          float* gxb, float* gyb, float* h) {
+                          float* gxb, float* gyb, float* h, float* t) {
   using F = typename U::F;
   alignas(64) float keep[U::kLanes];
   for (int l = 0; l < U::kLanes; ++l) keep[l] = l < valid ? 1.0f / 32 : 0.0f;
   const F m = U::loadu(keep), three = U::set1(3.0f), ten = U::set1(10.0f);
+  const F inside = U::loadu(kLaneMask + 16 - valid);
+  F t0 = U::zero(), t1 = U::zero(), t2 = U::zero();
   // Per patch row: the x-difference D and the x-smoothing S at the chunk's columns; returns
   // the pixels themselves (the template row).
   auto rowAt = [&](int y, F* D, F* S) {
@@ -76,16 +78,22 @@ inline void templateChunk(const float* P, int W, int stride, int x, int valid, f
     a11 = U::fmadd(gx, gx, a11);
     a12 = U::fmadd(gx, gy, a12);
     a22 = U::fmadd(gy, gy, a22);
+    t0 = U::fmadd(C1, inside, t0);
+    t1 = U::fmadd(C1, gx, t1);
+    t2 = U::fmadd(C1, gy, t2);
     D0 = D1, S0 = S1, D1 = D2, S1 = S2, C1 = C2;
   }
   h[0] += U::hsum(a11), h[1] += U::hsum(a12), h[2] += U::hsum(a22);
+  t[0] += U::hsum(t0), t[1] += U::hsum(t1), t[2] += U::hsum(t2);
 }
 
-// One chunk of an iteration: adds sum (J - I) gx and sum (J - I) gy over window columns
-// [x, x + U::kLanes) to *s, J sampled at (jx + x + a, jy + b).
+// One chunk of an iteration over window columns [x, x + U::kLanes), J sampled at
+// (jx + x + a, jy + b): adds sum (J - I) gx and sum (J - I) gy to s[0], s[1] and, for gain
+// compensation, sum J gx, sum J gy and sum J (lanes inside the window, `valid`) to s[2..4].
 template <class U>
-inline void iterateChunk(const Level& B, int jx, int jy, int W, int stride, int x, float a, float b,
-                         const float* Ib, const float* gxb, const float* gyb, float* s) {
+inline void iterateChunk(const Level& B, int jx, int jy, int W, int stride, int x, int valid,
+                         float a, float b, const float* Ib, const float* gxb, const float* gyb,
+                         bool gain, float* s) {
   using F = typename U::F;
   const F va = U::set1(a), vb = U::set1(b);
   const uint8_t* r = B.img + static_cast<ptrdiff_t>(jy) * static_cast<ptrdiff_t>(B.img_step) + jx + x;
@@ -95,6 +103,22 @@ inline void iterateChunk(const Level& B, int jx, int jy, int W, int stride, int 
   };
   F hp = rowAt(r);
   F s1 = U::zero(), s2 = U::zero();
+  if (gain) {
+    const F inside = U::loadu(kLaneMask + 16 - valid);
+    F s0 = U::zero();
+    for (int y = 0; y < W; ++y) {
+      r += B.img_step;
+      const F hn = rowAt(r);
+      const int o = y * stride + x;
+      const F J = U::fmadd(vb, U::sub(hn, hp), hp);
+      s0 = U::fmadd(J, inside, s0);
+      s1 = U::fmadd(J, U::loadu(gxb + o), s1);
+      s2 = U::fmadd(J, U::loadu(gyb + o), s2);
+      hp = hn;
+    }
+    s[2] += U::hsum(s1), s[3] += U::hsum(s2), s[4] += U::hsum(s0);
+    return;
+  }
   for (int y = 0; y < W; ++y) {
     r += B.img_step;
     const F hn = rowAt(r);
@@ -142,13 +166,14 @@ inline bool trackPoint(const Level* from, const Level* to, int max_level, cv::Po
     }
     // Template and gradients at the sub-pixel position (one set of weights for the window).
     float h[3] = {0.0f, 0.0f, 0.0f};
+    float t[3] = {0.0f, 0.0f, 0.0f};  // sum I, sum I gx, sum I gy (gain compensation)
     {
       const float a = prev.x - ix, b = prev.y - iy;
       for (int c = 0; c < pnv; ++c) patchChunk<V>(A, ix, iy, W, stride, L * c, a, b, P);
       if (ptail) patchChunk<T>(A, ix, iy, W, stride, pnv * L, a, b, P);
       for (int c = 0; c < nv; ++c)
-        templateChunk<V>(P, W, stride, L * c, std::min(L, W - L * c), Ib, gxb, gyb, h);
-      if (tail) templateChunk<T>(P, W, stride, xt, W - xt, Ib, gxb, gyb, h);
+        templateChunk<V>(P, W, stride, L * c, std::min(L, W - L * c), Ib, gxb, gyb, h, t);
+      if (tail) templateChunk<T>(P, W, stride, xt, W - xt, Ib, gxb, gyb, h, t);
     }
     const float A11 = h[0], A12 = h[1], A22 = h[2];
     const float D = A11 * A22 - A12 * A12;
@@ -166,9 +191,18 @@ inline bool trackPoint(const Level* from, const Level* to, int max_level, cv::Po
         break;
       }
       const float a = next.x - jx, b = next.y - jy;
-      float sb[2] = {0.0f, 0.0f};
-      for (int c = 0; c < nv; ++c) iterateChunk<V>(B, jx, jy, W, stride, L * c, a, b, Ib, gxb, gyb, sb);
-      if (tail) iterateChunk<T>(B, jx, jy, W, stride, xt, a, b, Ib, gxb, gyb, sb);
+      float sb[5] = {0.0f, 0.0f, 0.0f, 0.0f, 0.0f};
+      for (int c = 0; c < nv; ++c)
+        iterateChunk<V>(B, jx, jy, W, stride, L * c, std::min(L, W - L * c), a, b, Ib, gxb, gyb,
+                        prm.gain_compensation, sb);
+      if (tail)
+        iterateChunk<T>(B, jx, jy, W, stride, xt, W - xt, a, b, Ib, gxb, gyb, prm.gain_compensation, sb);
+      if (prm.gain_compensation) {
+        // Residual alpha J - I with alpha = sum I / sum J: the window's gain change removed.
+        const float alpha = sb[4] > 1e-3f * static_cast<float>(W * W) ? t[0] / sb[4] : 1.0f;
+        sb[0] = alpha * sb[2] - t[1];
+        sb[1] = alpha * sb[3] - t[2];
+      }
       const float b1 = sb[0], b2 = sb[1];
       const cv::Point2f delta((A12 * b2 - A22 * b1) * inv_d, (A12 * b1 - A11 * b2) * inv_d);
       next += delta;

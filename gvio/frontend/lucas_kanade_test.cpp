@@ -70,6 +70,54 @@ TEST(LucasKanade, RecoversAKnownSubpixelShiftWithEveryKernel) {
   }
 }
 
+// Gain compensation: a known shift under a 0.6x brightness gain (an auto-exposure step down;
+// darker, so nothing saturates) is recovered by every kernel to a few hundredths of a pixel,
+// where the plain kernel loses almost every point; on equal brightness it stays as accurate.
+TEST(LucasKanade, GainCompensationRecoversAShiftUnderAGainStep) {
+  const cv::Mat a = test::inflightFrames()[0].left;
+  const float dx = 4.21f, dy = 2.73f, gain = 0.6f;
+  cv::Mat b;
+  shifted(a, dx, dy).convertTo(b, CV_8UC1, gain);
+  const auto pts = GridDetector(DetectorConfig{}).detect(a, {});
+  const auto pa = pyramid(a, lkPaddingFor(21), 3, false), pb = pyramid(b, lkPaddingFor(21), 3, false);
+  const auto pb1 = pyramid(shifted(a, dx, dy), lkPaddingFor(21), 3, false);
+  auto errors = [&](const std::vector<cv::Mat>& to, LkParams prm, size_t* tracked) {
+    const LkRun r = runGvio(pa, to, pts, prm);
+    std::vector<double> err;
+    *tracked = 0;
+    for (size_t i = 0; i < pts.size(); ++i) {
+      const cv::Point2f& p = pts[i];
+      if (p.x < 30 || p.y < 30 || p.x > a.cols - 30 || p.y > a.rows - 30) continue;
+      if (!r.st[i]) continue;
+      ++*tracked;
+      err.push_back(std::hypot(r.pts[i].x - p.x - dx, r.pts[i].y - p.y - dy));
+    }
+    return err;
+  };
+  for (int win : {9, 21}) {
+    for (LkKernel k : {LkKernel::kPortable, LkKernel::kAvx2, LkKernel::kAvx512}) {
+      if (!lkKernelAvailable(k)) continue;
+      LkParams prm;
+      prm.win_px = win, prm.kernel = k;
+      size_t n_plain = 0, n_comp = 0, n_same = 0;
+      const auto plain = errors(pb, prm, &n_plain);
+      prm.gain_compensation = true;
+      const auto comp = errors(pb, prm, &n_comp);
+      const auto same = errors(pb1, prm, &n_same);
+      auto within = [](const std::vector<double>& e, double px) {
+        return std::count_if(e.begin(), e.end(), [px](double v) { return v < px; });
+      };
+      std::printf("win %d kernel %d: within 0.1 px plain %ld, compensated %ld of %zu; median %.4f / %.4f\n",
+                  win, static_cast<int>(k), within(plain, 0.1), within(comp, 0.1), pts.size(),
+                  test::median(plain), test::median(comp));
+      EXPECT_LT(test::median(comp), 0.06);
+      EXPECT_LT(test::median(same), 0.06);  // no gain: the compensated kernel is still exact
+      EXPECT_GT(within(comp, 0.1), within(plain, 0.1) * 11 / 10);
+      EXPECT_GT(test::median(plain), 2 * test::median(comp));
+    }
+  }
+}
+
 // The SIMD kernels compute what the portable one does (float rounding apart), and all agree
 // with OpenCV's fixed-point calcOpticalFlowPyrLK on consecutive real in-flight frames.
 TEST(LucasKanade, KernelsAgreeWithEachOtherAndWithOpenCv) {
