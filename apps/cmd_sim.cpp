@@ -33,7 +33,10 @@ void addSim(CLI::App& app, ExitCode* rc) {
                   "Use this dataset's real IMU (with --trajectory of the same sequence)");
   cmd->add_option("--degrade", args->degrade,
                   "name[:strength][@t0-t1],... names: blur illumination flicker exposure "
-                  "lowlight dynamic occlusion lowtexture");
+                  "lowlight dynamic occlusion lowtexture vignette autoexposure specular "
+                  "repetitive textureless");
+  cmd->add_option("--textures", args->o.textures_dir,
+                  "Map the photos (PNG/JPEG) of this folder onto the surfaces (2 m tiles)");
   cmd->add_flag("--noise-free", args->o.noise_free, "No IMU or image noise, zero biases");
   cmd->add_flag("--truth", args->o.truth, "Also write per-frame depth (mav0/truth/depth)");
   cmd->add_option("--standstill", args->o.standstill_s, "Seconds standing still at the start")

@@ -6,13 +6,16 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "gvio/sim/photo_texture.hpp"
 #include "gvio/sim/rng.hpp"
 
 namespace gvio::sim {
 namespace {
 
-const char* const kNames[] = {"blur",     "illumination", "flicker",   "exposure",
-                              "lowlight", "dynamic",      "occlusion", "lowtexture"};
+const char* const kNames[] = {"blur",       "illumination", "flicker",      "exposure",
+                              "lowlight",   "dynamic",      "occlusion",    "lowtexture",
+                              "vignette",   "autoexposure", "specular",     "repetitive",
+                              "textureless"};
 
 bool parseDouble(const std::string& s, double* out) {
   if (s.empty()) return false;
@@ -53,7 +56,8 @@ std::vector<Degradation> parseDegradations(const std::string& list) {
     if (std::find(std::begin(kNames), std::end(kNames), d.name) == std::end(kNames)) {
       throw std::invalid_argument("--degrade '" + item + "': unknown name '" + d.name +
                                   "' (blur, illumination, flicker, exposure, lowlight, dynamic, "
-                                  "occlusion, lowtexture)");
+                                  "occlusion, lowtexture, vignette, autoexposure, specular, "
+                                  "repetitive, textureless)");
     }
     if (const size_t colon = spec.find(':'); colon != std::string::npos) {
       if (!parseDouble(spec.substr(colon + 1), &d.strength) || d.strength < 0.0 ||
@@ -125,6 +129,38 @@ DegradationModel::DegradationModel(std::vector<Degradation> list, uint64_t seed,
       blob_alpha_[c] = cv::min(a, 0.95);
     }
   }
+  buildPhotometric(width, height, world);
+}
+
+void DegradationModel::buildPhotometric(int width, int height, World* world) {
+  double s_rep = 0.0, s_flat = 0.0, s_spec = 0.0;
+  for (const auto& d : list_) {
+    if (d.name == "repetitive") s_rep = std::max(s_rep, d.strength);
+    if (d.name == "textureless") s_flat = std::max(s_flat, d.strength);
+    if (d.name == "specular") s_spec = std::max(s_spec, d.strength);
+    if (d.name == "vignette") vignette_s_ = std::max(vignette_s_, d.strength);
+  }
+  if (world && s_rep > 0.0) makeRepetitive(world, s_rep, seed_);
+  if (world && s_flat > 0.0) makeTextureless(world, s_flat);
+  if (world && s_spec > 0.0) lights_ = makeSpecularLights(world, seed_);
+  for (int c = 0; c < 2 && vignette_s_ > 0.0; ++c)
+    vignette_[c] = vignetteMap(vignetteLens(c), vignette_s_, width, height);
+}
+
+cv::Mat DegradationModel::vignetteFor(int cam, double s) const {
+  if (s == vignette_s_ && !vignette_[cam].empty()) return vignette_[cam];
+  const cv::Size size = vignette_[cam].empty() ? cv::Size(0, 0) : vignette_[cam].size();
+  return vignetteMap(vignetteLens(cam), s, size.width, size.height);
+}
+
+double DegradationModel::exposure(int cam, int frame) const {
+  const std::vector<float>& e = exposure_[cam];
+  return frame >= 0 && frame < static_cast<int>(e.size()) ? e[frame] : 1.0;
+}
+
+SpecularLights DegradationModel::specularLights(double t, const Vec3& camera) const {
+  if (lights_.lights.empty() || weight("specular", t) <= 0.0) return {};
+  return nearestLights(lights_, camera.cast<float>());
 }
 
 double DegradationModel::weight(const std::string& name, double t) const {
@@ -176,6 +212,10 @@ std::vector<Box> DegradationModel::dynamicBodies(double t) const {
 }
 
 float DegradationModel::gain(int cam, int frame, double t) const {
+  return static_cast<float>(baseGain(cam, frame, t) * exposure(cam, frame));
+}
+
+float DegradationModel::baseGain(int cam, int frame, double t) const {
   double g = 1.0;
   if (const double s = weight("illumination", t); s > 0)
     g *= 1.0 + 0.6 * s * std::sin(2 * M_PI * t / 8.0) * std::cos(2 * M_PI * t / 23.0);
@@ -202,9 +242,12 @@ void DegradationModel::finishImage(int cam, int frame, double t, const cv::Mat& 
     cv::Mat a = blob_alpha_[cam];
     img = img.mul(1.0 - a) + blurred.mul(a);
   }
+  if (const double s_vig = weight("vignette", t); s_vig > 0) img = img.mul(vignetteFor(cam, s_vig));
   const double s_low = weight("lowlight", t);
-  const float read = static_cast<float>(noise_.read_sigma_dn + 4.0 * s_low);
-  const float shot = static_cast<float>(noise_.shot_dn_per_e + 1.5 * s_low);
+  // The exposure loop's gain above 1 is analog gain: it amplifies read and shot noise.
+  const double amp = std::max(1.0, exposure(cam, frame));
+  const float read = static_cast<float>(amp * (noise_.read_sigma_dn + 4.0 * s_low));
+  const float shot = static_cast<float>(amp * (noise_.shot_dn_per_e + 1.5 * s_low));
   const float offset = cam == 1 ? static_cast<float>(12.0 * weight("exposure", t)) : 0.0f;
   out->create(img.size(), CV_8U);
   Rng r = Rng::derive(seed_, 0x6e6f6973ULL + cam, frame);

@@ -7,10 +7,14 @@
 #include <string>
 #include <vector>
 
+#include "gvio/core/calibration.hpp"
+#include "gvio/sim/photometric.hpp"
 #include "gvio/sim/trajectory.hpp"
 #include "gvio/sim/world.hpp"
 
 namespace gvio::sim {
+
+class Renderer;
 
 // One requested degradation; strength in [0, 1]; active on [t0, t1] (seconds from the start,
 // 0.3 s linear ramps at the window's edges). No window: the whole sequence, except
@@ -23,7 +27,9 @@ struct Degradation {
   bool has_window = false;
 };
 
-// Names: blur, illumination, flicker, exposure, lowlight, dynamic, occlusion, lowtexture.
+// Names: blur, illumination, flicker, exposure, lowlight, dynamic, occlusion, lowtexture,
+// vignette, autoexposure, specular, repetitive, textureless (the last two change the world
+// when it is built: their windows are ignored).
 // Throws std::invalid_argument naming the bad item ("fog", "blur:2", "blur@3").
 std::vector<Degradation> parseDegradations(const std::string& list);
 std::string toString(const std::vector<Degradation>& list);
@@ -38,7 +44,8 @@ class DegradationModel {
  public:
   DegradationModel() = default;
   // Draws dynamic bodies along `traj` (they cross in front of the camera) and lens blobs.
-  // Adds the moving bodies' textures to `world` (call before building the Renderer).
+  // Adds the moving bodies' textures to `world`, makes its surfaces repetitive/textureless,
+  // draws lights and glossy faces (call before building the Renderer).
   DegradationModel(std::vector<Degradation> list, uint64_t seed, const SplineTrajectory& traj,
                    const SE3& T_b_c0, double duration_s, int width, int height,
                    const SensorNoise& noise, World* world);
@@ -54,7 +61,18 @@ class DegradationModel {
   // Radiance -> 8-bit: gain (illumination, flicker, exposure, lowlight), lens blobs
   // (occlusion), shot and read noise, quantisation. Deterministic in (seed, frame, cam).
   void finishImage(int cam, int frame, double t, const cv::Mat& radiance, cv::Mat* out) const;
-  float gain(int cam, int frame, double t) const;
+  float gain(int cam, int frame, double t) const;  // includes exposure(cam, frame)
+
+  // autoexposure: runs each camera's loop over the frames (sequentially, before rendering),
+  // metering a 16-px grid of pixel centres shaded like the renderer (gains, vignetting,
+  // highlights, moving bodies, saturation; no blur, lens blobs or noise). Call once the
+  // renderer is built; frame_times[k] is frame k's time (s). No-op without autoexposure.
+  void runAutoExposure(const Renderer& renderer, const SplineTrajectory& traj,
+                       const StereoCalibration& rig, const std::vector<double>& frame_times);
+  // The loop's exposure x gain of frame k (1 without autoexposure or outside its window).
+  double exposure(int cam, int frame) const;
+  // specular: the lights nearest to `camera` (world) for this frame; empty without it.
+  SpecularLights specularLights(double t, const Vec3& camera) const;
 
   const std::vector<Degradation>& list() const { return list_; }
 
@@ -70,6 +88,13 @@ class DegradationModel {
   std::vector<Body> bodies_;
   cv::Mat blob_alpha_[2];       // CV_32F lens-blob opacity per camera (empty: none)
   std::vector<float> normals_;  // table of standard normals for fast pixel noise
+  float baseGain(int cam, int frame, double t) const;  // gain() without the exposure loop
+  void buildPhotometric(int width, int height, World* world);
+  cv::Mat vignetteFor(int cam, double s) const;
+  SpecularLights lights_;
+  double vignette_s_ = 0.0;          // strength of the cached maps
+  cv::Mat vignette_[2];              // CV_32F, at vignette_s_
+  std::vector<float> exposure_[2];   // per frame (empty: 1)
 };
 
 }  // namespace gvio::sim

@@ -64,6 +64,8 @@ struct RenderCtx {
   float M[9];  // R_w_c, row-major
   float o[3];  // camera centre in world
   float contrast;
+  const SpecularLights* specular;  // null: no highlights
+  float specular_gain;
   void rotate(const float* b, float* d) const {
     d[0] = M[0] * b[0] + M[1] * b[1] + M[2] * b[2];
     d[1] = M[3] * b[0] + M[4] * b[1] + M[5] * b[2];
@@ -110,6 +112,10 @@ void shadeTile(const RenderCtx& ctx, int x0, int x1, int y0, int y1, const Box* 
         float a = t.sample(h.u, h.v, foot);
         if (contrast != 1.0f) a = t.mean + contrast * (a - t.mean);
         acc += a * h.shade;
+        if (ctx.specular && t.gloss > 0.0f) {
+          const float p[3] = {o[0] + h.t * d[0], o[1] + h.t * d[1], o[2] + h.t * d[2]};
+          acc += specularRadiance(*ctx.specular, p, h.axis, d, ctx.specular_gain * t.gloss);
+        }
       }
       out[x] = acc * inv_ss;
       if (dout) {
@@ -190,7 +196,9 @@ void Renderer::render(int cam, const SE3& T_w_c, const FrameScene& scene, cv::Ma
     radiance->create(R.height, R.width, CV_32F);
     if (depth) depth->create(R.height, R.width, CV_32F);
   }
-  RenderCtx ctx{R, world_, {}, {}, scene.texture_contrast};
+  const bool spec = scene.specular && scene.specular_gain > 0.0f && !scene.specular->lights.empty();
+  RenderCtx ctx{R,        world_, {}, {}, scene.texture_contrast, spec ? scene.specular : nullptr,
+                scene.specular_gain};
   const Eigen::Matrix3f Rwc = T_w_c.rotation().cast<float>();
   for (int r = 0; r < 3; ++r)  // plain floats in the hot loop
     for (int c = 0; c < 3; ++c) ctx.M[3 * r + c] = Rwc(r, c);

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "gvio/core/calibration.hpp"
+#include "gvio/sim/photometric.hpp"
 #include "gvio/sim/world.hpp"
 
 namespace gvio::sim {
@@ -36,6 +37,8 @@ CameraRays precomputeRays(const CameraModel& cam, int supersample);
 struct FrameScene {
   const std::vector<Box>* dynamic = nullptr;  // moving bodies at this instant (world frame)
   float texture_contrast = 1.0f;              // 1: full texture; 0: every surface its mean
+  const SpecularLights* specular = nullptr;   // highlights on glossy faces (photometric.hpp)
+  float specular_gain = 0.0f;                 // the `specular` strength s
 };
 
 class Renderer {

@@ -15,6 +15,7 @@
 
 #include "gvio/io/trajectory_io.hpp"
 #include "gvio/sim/imu_synth.hpp"
+#include "gvio/sim/photo_texture.hpp"
 #include "gvio/sim/renderer.hpp"
 #include "gvio/sim/truth.hpp"
 
@@ -115,6 +116,8 @@ void writeReadme(const fs::path& dir, const SimOptions& o, const World& world,
     << "| images | " << (o.noise_free ? "noise-free" : "shot + read noise") << ", " << o.supersample
     << "x" << o.supersample << " supersampling |\n"
     << "| degradations | " << toString(o.degradations) << " |\n"
+    << "| textures | " << (o.textures_dir.empty() ? "procedural" : "photos from " + o.textures_dir)
+    << " |\n"
     << "| calibration | EuRoC MAV rig (cam0/cam1/imu0 sensor.yaml), baseline "
     << rig.stereo.baseline() << " m |\n"
     << "| truth | " << (o.truth ? "mav0/truth/depth/<ns>.bin (cam0 z, GVD1 format)" : "no")
@@ -154,6 +157,9 @@ void writeFrame(const FrameContext& x, int k) {
   const std::string name = std::to_string(t_ns);
   FrameScene scene;
   scene.texture_contrast = deg.textureContrast(t);
+  const SpecularLights lights = deg.specularLights(t, traj.pose(t).translation());
+  scene.specular = &lights;
+  scene.specular_gain = static_cast<float>(deg.weight("specular", t));
   for (int c = 0; c < 2; ++c) {
     const std::vector<double> offsets = deg.exposureOffsets(t);
     acc = cv::Mat::zeros(h, w, CV_32F);
@@ -217,11 +223,12 @@ SimSummary simulate(const SimOptions& o) {
   wo.texel_m = o.texel_m;
   wo.fit_to_path = recorded;
   World world = makeWorld(o.scene, o.seed, path, wo);
+  if (!o.textures_dir.empty()) applyPhotoTextures(&world, o.textures_dir, o.seed);
   const int w = rig.stereo.camera(0).width(), h = rig.stereo.camera(0).height();
   SensorNoise noise;
   noise.noise_free = o.noise_free;
-  const DegradationModel deg(o.degradations, o.seed, traj, rig.stereo.T_b_c(0), duration, w, h,
-                             noise, &world);
+  DegradationModel deg(o.degradations, o.seed, traj, rig.stereo.T_b_c(0), duration, w, h, noise,
+                       &world);
   world.finalize();
   const Renderer renderer(world, rig.stereo, o.supersample);
 
@@ -252,6 +259,9 @@ SimSummary simulate(const SimOptions& o) {
   // streams make the bytes independent of the scheduling).
   const TimeNs frame_step = static_cast<TimeNs>(std::llround(1e9 / o.camera_rate_hz));
   const int n_frames = static_cast<int>(std::floor(nsToSec(t_end - t0) * o.camera_rate_hz)) + 1;
+  std::vector<double> frame_times(n_frames);
+  for (int k = 0; k < n_frames; ++k) frame_times[k] = traj.toSec(t0 + k * frame_step);
+  deg.runAutoExposure(renderer, traj, rig.stereo, frame_times);  // sequential loop, before frames
   const auto t_render = std::chrono::steady_clock::now();
   std::atomic<int> next{0};
   std::mutex err_mu;

@@ -27,6 +27,7 @@ struct SimOptions {
   MotionPreset motion = MotionPreset::kMedium;
   std::string trajectory_file;  // TUM or EuRoC GT CSV: render along it instead
   std::string imu_from;         // dataset folder (or its mav0): copy its real IMU instead
+  std::string textures_dir;     // photos (PNG/JPEG) mapped onto the surfaces (photo_texture.hpp)
   std::vector<Degradation> degradations;
   bool noise_free = false;
   bool truth = false;

@@ -231,11 +231,16 @@ Texture makeTexture(TextureKind kind, double width_m, double height_m, double te
   Canvas c{cv::Mat(h, w, CV_32F, cv::Scalar(0.5)), std::max(width_m / w, texel_m),
            std::max(height_m / h, texel_m)};
   fill(&c, kind, rng);
-  Texture t;
-  t.texel_u = static_cast<float>(c.tu);
-  t.texel_v = static_cast<float>(c.tv);
   cv::Mat level;
   c.img.convertTo(level, CV_8U, 255.0);
+  return textureFromImage(level, c.tu, c.tv);
+}
+
+Texture textureFromImage(const cv::Mat& level0, double texel_u, double texel_v) {
+  Texture t;
+  t.texel_u = static_cast<float>(texel_u);
+  t.texel_v = static_cast<float>(texel_v);
+  cv::Mat level = level0;
   t.mean = static_cast<float>(cv::mean(level)[0] / 255.0);
   t.levels.push_back(level);
   while (level.cols > 1 || level.rows > 1) {

@@ -34,6 +34,7 @@ struct Texture {
   float texel_u = 0.01f;
   float texel_v = 0.01f;
   float mean = 0.5f;  // mean albedo in [0, 1] (the lowtexture degradation fades towards it)
+  float gloss = 0.0f;  // specular coefficient k_s (the `specular` degradation; photometric.hpp)
 
   // Bilinear lookup with wrap-around at surface coordinates (u, v) in metres; `footprint`
   // is the metric size of the sample (picks the mip level). Returns albedo in [0, 1].
@@ -88,5 +89,9 @@ float Texture::sample(float u, float v, float footprint) const {
 // A texture covering width_m x height_m (rounded up to a power of two texels at a texel size
 // near `texel_m`, at most 2048 per axis). Deterministic in the generator's state.
 Texture makeTexture(TextureKind kind, double width_m, double height_m, double texel_m, Rng* rng);
+
+// A texture from a level-0 image (CV_8UC1, power-of-two sides): builds the mip pyramid (each
+// level the INTER_AREA half of the previous), the mean and the lookup tables.
+Texture textureFromImage(const cv::Mat& level0, double texel_u, double texel_v);
 
 }  // namespace gvio::sim

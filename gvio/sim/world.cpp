@@ -344,6 +344,7 @@ void boxFaceHit(const Box& b, const V3f& o, const V3f& d, const V3f& inv_d, floa
   hit->u = axis == 0 ? p.y() : p.x();
   hit->v = axis == 2 ? p.y() : p.z();
   hit->cos_incidence = std::abs(d[axis]);
+  hit->axis = axis;
 }
 
 }  // namespace
@@ -374,6 +375,7 @@ RayHit World::intersect(const V3f& o, const V3f& d, float t_max,
       hit.u = axis == 0 ? p.y() : p.x();
       hit.v = axis == 2 ? p.y() : p.z();
       hit.cos_incidence = std::abs(d[axis]);
+      hit.axis = axis;
     }
   }
   if (has_ground && d.z() < 0.0f) {
@@ -446,6 +448,7 @@ RayHit World::intersectCandidates(const float* o, const float* d, const Box* con
       hit.u = axis == 0 ? p[1] : p[0];
       hit.v = axis == 2 ? p[1] : p[2];
       hit.cos_incidence = std::abs(d[axis]);
+      hit.axis = axis;
     }
   }
   if (has_ground && d[2] < 0.0f) {
@@ -498,6 +501,7 @@ RayHit World::intersectCandidates(const float* o, const float* d, const Box* con
     hit.u = best_axis == 0 ? p[1] : p[0];
     hit.v = best_axis == 2 ? p[1] : p[2];
     hit.cos_incidence = std::abs(d[best_axis]);
+    hit.axis = best_axis;
   }
   return hit;
 }

@@ -29,6 +29,7 @@ struct RayHit {
   float shade = 1.0f;
   float u = 0.0f, v = 0.0f;  // surface coordinates (m)
   float cos_incidence = 1.0f;
+  int axis = 2;  // axis of the face's normal; the normal faces the ray (-sign(d[axis]))
 };
 
 struct World {
