@@ -18,6 +18,7 @@ void addSim(CLI::App& app, ExitCode* rc) {
     sim::SimOptions o;
     std::string scene = "room", motion = "medium", degrade;
     std::string format = "asl", compression = "none";
+    std::string imu_error_terms = "scale,misalignment,gsensitivity,steps";
   };
   auto args = std::make_shared<Args>();
   cmd->add_option("--out", args->o.out_dir, "Output folder (gets mav0/ and README.md)")->required();
@@ -39,6 +40,20 @@ void addSim(CLI::App& app, ExitCode* rc) {
   cmd->add_option("--standstill", args->o.standstill_s, "Seconds standing still at the start")
       ->capture_default_str();
   cmd->add_option("--threads", args->o.threads, "Rendering threads")->capture_default_str();
+  cmd->add_option("--time-offset", args->o.time_offset_s,
+                  "Camera-IMU time offset S (s): t_imu = t_cam + S (Kalibr); images exposed at "
+                  "true time t are stamped t - S; not written to sensor.yaml")
+      ->capture_default_str();
+  cmd->add_option("--trigger-offset", args->o.trigger_offset_s,
+                  "cam1 exposes S seconds after cam0; both images carry cam0's stamp")
+      ->capture_default_str();
+  cmd->add_option("--imu-errors", args->o.imu_error_level,
+                  "IMU scale/misalignment/g-sensitivity/bias-step level in [0,1] (1: poor "
+                  "consumer MEMS; docs/simulator.md)")
+      ->capture_default_str();
+  cmd->add_option("--imu-error-terms", args->imu_error_terms,
+                  "Terms --imu-errors draws: scale,misalignment,gsensitivity,steps")
+      ->capture_default_str();
   cmd->add_option("--format", args->format,
                   "asl (EuRoC folders) | rosbag (VIODE-style <out>/sequence.bag: /cam0/image_raw, "
                   "/cam1/image_raw bgr8, /imu0, /odometry truth; camchain.yaml + imu.yaml beside)")
@@ -52,6 +67,7 @@ void addSim(CLI::App& app, ExitCode* rc) {
     o.scene = sim::parseSceneKind(args->scene);
     o.motion = sim::parseMotionPreset(args->motion);
     o.degradations = sim::parseDegradations(args->degrade);
+    o.imu_error_terms = sim::parseImuErrorTerms(args->imu_error_terms);
     namespace fs = std::filesystem;
     const bool bag = args->format == "rosbag";
     if (bag && !rosbagSupported())
@@ -78,6 +94,11 @@ void addSim(CLI::App& app, ExitCode* rc) {
              "(topics /cam0/image_raw, /cam1/image_raw [bgr8], /imu0, /odometry [ground truth], "
              "chunks " << args->compression << "), calibration in camchain.yaml and imu.yaml "
              "(Kalibr). Run: gvio run --dataset " << path << " --out OUT\n";
+      // The truths the estimator is not told (time offsets, IMU errors) stay beside the bag.
+      const fs::path truth = fs::path(o.out_dir) / "mav0" / "truth" / "calibration.yaml";
+      if (fs::exists(truth))
+        fs::copy_file(truth, fs::path(final_dir) / "truth_calibration.yaml",
+                      fs::copy_options::overwrite_existing);
       fs::remove_all(o.out_dir);
       o.out_dir = path;
     }

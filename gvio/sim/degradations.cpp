@@ -12,7 +12,8 @@ namespace gvio::sim {
 namespace {
 
 const char* const kNames[] = {"blur",     "illumination", "flicker",   "exposure",
-                              "lowlight", "dynamic",      "occlusion", "lowtexture"};
+                              "lowlight", "dynamic",      "occlusion", "lowtexture",
+                              "nearobjects"};
 
 bool parseDouble(const std::string& s, double* out) {
   if (s.empty()) return false;
@@ -53,7 +54,7 @@ std::vector<Degradation> parseDegradations(const std::string& list) {
     if (std::find(std::begin(kNames), std::end(kNames), d.name) == std::end(kNames)) {
       throw std::invalid_argument("--degrade '" + item + "': unknown name '" + d.name +
                                   "' (blur, illumination, flicker, exposure, lowlight, dynamic, "
-                                  "occlusion, lowtexture)");
+                                  "occlusion, lowtexture, nearobjects)");
     }
     if (const size_t colon = spec.find(':'); colon != std::string::npos) {
       if (!parseDouble(spec.substr(colon + 1), &d.strength) || d.strength < 0.0 ||
@@ -88,27 +89,12 @@ DegradationModel::DegradationModel(std::vector<Degradation> list, uint64_t seed,
   for (const auto& d : list_) {
     if (d.name == "dynamic") s_dyn = std::max(s_dyn, d.strength);
   }
-  if (s_dyn > 0.0) {
-    const int n = std::max(1, static_cast<int>(std::lround(duration_s / 10.0 * (1 + 5 * s_dyn))));
-    const std::vector<TextureKind> kinds = {TextureKind::kChecker, TextureKind::kText,
-                                            TextureKind::kNoise, TextureKind::kBricks};
-    for (int i = 0; i < n; ++i) {
-      Body b;
-      b.t_cross = duration_s * (i + rng.uniform(0.2, 0.8)) / n;
-      const SE3 T_w_c = traj.pose(b.t_cross) * T_b_c0;
-      Vec3 fwd = T_w_c.rotation().col(2);
-      fwd.z() = 0;
-      fwd = fwd.norm() > 1e-6 ? fwd.normalized() : Vec3::UnitX();
-      const Vec3 side(-fwd.y(), fwd.x(), 0.0);
-      b.centre0 = T_w_c.translation() + rng.uniform(2.0, 5.0) * fwd;
-      b.velocity = (rng.uniform() < 0.5 ? -1.0 : 1.0) * rng.uniform(0.6, 1.6) * side;
-      b.half_size = Vec3(rng.uniform(0.25, 0.6), rng.uniform(0.25, 0.6), rng.uniform(0.4, 0.9));
-      for (int f = 0; f < 6; ++f) {
-        world->textures.push_back(makeTexture(kinds[rng.uniformInt(0, 3)], 2.0, 2.0, 0.01, &rng));
-        b.texture[f] = static_cast<int>(world->textures.size()) - 1;
-      }
-      bodies_.push_back(b);
-    }
+  bodies_ = makeMovingBodies(s_dyn, seed, traj, T_b_c0, duration_s, world);
+  for (const auto& d : list_) {  // objects the path passes at 0.3-1 m
+    if (d.name != "nearobjects") continue;
+    const auto objs = addNearObjects(d.strength, d.t0, d.t1, seed + near_.size(), traj, T_b_c0,
+                                     duration_s, world);
+    near_.insert(near_.end(), objs.begin(), objs.end());
   }
   // Lens blobs (dirt, raindrops): soft discs of opacity, different on each lens.
   for (const auto& d : list_) {
@@ -160,17 +146,9 @@ float DegradationModel::textureContrast(double t) const {
 
 std::vector<Box> DegradationModel::dynamicBodies(double t) const {
   std::vector<Box> out;
-  for (const Body& b : bodies_) {
-    if (std::abs(t - b.t_cross) > 6.0) continue;  // far away, not worth testing
-    const Vec3 c = b.centre0 + (t - b.t_cross) * b.velocity;
-    Box box;
-    box.lo = (c - b.half_size).cast<float>();
-    box.hi = (c + b.half_size).cast<float>();
-    for (int f = 0; f < 6; ++f) {
-      box.texture[f] = b.texture[f];
-      box.shade[f] = 0.65f + 0.07f * f;
-    }
-    out.push_back(box);
+  for (const MovingBody& b : bodies_) {
+    if (std::abs(t - b.t_cross) > b.window()) continue;  // far away, not worth testing
+    out.push_back(b.boxAt(t));
   }
   return out;
 }

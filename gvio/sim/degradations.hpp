@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "gvio/sim/dynamic_bodies.hpp"
 #include "gvio/sim/trajectory.hpp"
 #include "gvio/sim/world.hpp"
 
@@ -23,7 +24,8 @@ struct Degradation {
   bool has_window = false;
 };
 
-// Names: blur, illumination, flicker, exposure, lowlight, dynamic, occlusion, lowtexture.
+// Names: blur, illumination, flicker, exposure, lowlight, dynamic, occlusion, lowtexture,
+// nearobjects.
 // Throws std::invalid_argument naming the bad item ("fog", "blur:2", "blur@3").
 std::vector<Degradation> parseDegradations(const std::string& list);
 std::string toString(const std::vector<Degradation>& list);
@@ -38,7 +40,8 @@ class DegradationModel {
  public:
   DegradationModel() = default;
   // Draws dynamic bodies along `traj` (they cross in front of the camera) and lens blobs.
-  // Adds the moving bodies' textures to `world` (call before building the Renderer).
+  // Adds the moving bodies' textures and the near objects to `world` (call before
+  // World::finalize() and building the Renderer).
   DegradationModel(std::vector<Degradation> list, uint64_t seed, const SplineTrajectory& traj,
                    const SE3& T_b_c0, double duration_s, int width, int height,
                    const SensorNoise& noise, World* world);
@@ -57,17 +60,15 @@ class DegradationModel {
   float gain(int cam, int frame, double t) const;
 
   const std::vector<Degradation>& list() const { return list_; }
+  const std::vector<MovingBody>& movingBodies() const { return bodies_; }
+  const std::vector<NearObject>& nearObjects() const { return near_; }
 
  private:
-  struct Body {
-    Vec3 centre0, velocity, half_size;
-    double t_cross;
-    int texture[6];
-  };
   std::vector<Degradation> list_;
   uint64_t seed_ = 0;
   SensorNoise noise_;
-  std::vector<Body> bodies_;
+  std::vector<MovingBody> bodies_;
+  std::vector<NearObject> near_;
   cv::Mat blob_alpha_[2];       // CV_32F lens-blob opacity per camera (empty: none)
   std::vector<float> normals_;  // table of standard normals for fast pixel noise
 };

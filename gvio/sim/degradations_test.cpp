@@ -101,7 +101,7 @@ TEST(DegradationModel, DynamicBodiesCrossInFrontOfTheCamera) {
     const auto later = m.dynamicBodies(t + 0.1);
     for (size_t i = 0; i < std::min(bodies.size(), later.size()); ++i) {
       // They move (~0.6-1.6 m/s): 6-16 cm in 0.1 s.
-      const double step = (later[i].lo - bodies[i].lo).norm();
+      const double step = (later[i].worldCentre() - bodies[i].worldCentre()).norm();
       if (step > 0.05 && step < 0.17) ++seen;
     }
   }

@@ -44,13 +44,20 @@ ImuSynthResult synthesizeImu(const SplineTrajectory& traj, TimeNs t0, TimeNs t1,
   for (size_t k = 0; k < n; ++k) {
     const TimeNs t = t0 + static_cast<TimeNs>(k) * step;
     ImuSample s = idealImu(traj, t);
+    Vec3 step_g = Vec3::Zero(), step_a = Vec3::Zero();
+    if (options.errors) {
+      options.errors->apply(&s);
+      options.errors->stepBias(t, &step_g, &step_a);
+      s.gyro += step_g;
+      s.accel += step_a;
+    }
     if (!quiet) {
       s.gyro += bg + sg * randn3();
       s.accel += ba + sa * randn3();
     }
     out.samples.push_back(s);
-    out.gyro_bias.push_back(bg);
-    out.accel_bias.push_back(ba);
+    out.gyro_bias.push_back(bg + step_g);
+    out.accel_bias.push_back(ba + step_a);
     if (!quiet) {
       bg += sbg * randn3();
       ba += sba * randn3();

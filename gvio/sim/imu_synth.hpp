@@ -10,6 +10,7 @@
 #include "gvio/core/calibration.hpp"
 #include "gvio/io/dataset.hpp"
 #include "gvio/io/trajectory_io.hpp"
+#include "gvio/sim/imu_errors.hpp"
 #include "gvio/sim/trajectory.hpp"
 
 namespace gvio::sim {
@@ -23,12 +24,15 @@ struct ImuSynthOptions {
   // of a few 1e-2 rad/s and accel biases of a few 1e-2 m/s^2); ignored when noise_free.
   double initial_gyro_bias_sigma = 0.01;   // rad/s
   double initial_accel_bias_sigma = 0.05;  // m/s^2
+  // Scale, misalignment, g-sensitivity and bias steps (imu_errors.hpp); applied also when
+  // noise_free (they are deterministic). The steps are part of the true biases.
+  const ImuErrors* errors = nullptr;
 };
 
 struct ImuSynthResult {
   std::vector<ImuSample> samples;
   std::vector<Vec3> gyro_bias;   // true b_g at each sample (measurement = truth + b + noise)
-  std::vector<Vec3> accel_bias;  // true b_a at each sample
+  std::vector<Vec3> accel_bias;  // true b_a at each sample (random walk + bias steps)
 };
 
 // The noise-free measurement at one instant (IMU = body frame):

@@ -205,7 +205,7 @@ void Renderer::render(int cam, const SE3& T_w_c, const FrameScene& scene, cv::Ma
     for (const Box& b : *scene.dynamic) objects.push_back(&b);
   std::vector<Sphere> spheres(objects.size());
   for (size_t k = 0; k < objects.size(); ++k) {
-    const V3f c = 0.5f * (objects[k]->lo + objects[k]->hi);
+    const V3f c = objects[k]->worldCentre();
     spheres[k] = {{c.x(), c.y(), c.z()}, 0.5f * (objects[k]->hi - objects[k]->lo).norm() + 1e-3f};
   }
   std::vector<int> super_cand, tile_cand;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -117,6 +118,12 @@ void writeReadme(const fs::path& dir, const SimOptions& o, const World& world,
     << "| degradations | " << toString(o.degradations) << " |\n"
     << "| calibration | EuRoC MAV rig (cam0/cam1/imu0 sensor.yaml), baseline "
     << rig.stereo.baseline() << " m |\n"
+    << "| camera-IMU time offset | " << o.time_offset_s
+    << " s (t_imu = t_cam + offset, Kalibr's timeshift_cam_imu; not in sensor.yaml) |\n"
+    << "| cam1 trigger offset | " << o.trigger_offset_s
+    << " s (cam1 exposes this much after cam0, stamped as cam0) |\n"
+    << "| IMU errors | level " << o.imu_error_level << " (" << toString(o.imu_error_terms)
+    << "; values in mav0/truth/calibration.yaml) |\n"
     << "| truth | " << (o.truth ? "mav0/truth/depth/<ns>.bin (cam0 z, GVD1 format)" : "no")
     << " |\n\nGround truth: mav0/state_groundtruth_estimate0/data.csv (body = IMU frame, "
        "gravity -9.81 m/s^2 along world z).\n";
@@ -131,6 +138,8 @@ struct FrameContext {
   const RigCalibration& rig;
   fs::path mav0;
   TimeNs t0, frame_step;
+  TimeNs stamp_shift;  // stamp = true exposure time - stamp_shift (--time-offset)
+  double trigger_s;    // cam1 exposes this much after cam0 (--trigger-offset)
   bool masks;
 };
 
@@ -149,30 +158,32 @@ void writeFrame(const FrameContext& x, int k) {
                                    ? std::vector<int>{}
                                    : std::vector<int>{cv::IMWRITE_PNG_COMPRESSION, o.png_compression};
   cv::Mat rad, acc, depth, img;
-  const TimeNs t_ns = t0 + k * frame_step;
+  const TimeNs t_ns = t0 + k * frame_step;  // cam0's true exposure time (IMU clock)
   const double t = traj.toSec(t_ns);
-  const std::string name = std::to_string(t_ns);
-  FrameScene scene;
-  scene.texture_contrast = deg.textureContrast(t);
+  const std::string name = std::to_string(t_ns - x.stamp_shift);
   for (int c = 0; c < 2; ++c) {
-    const std::vector<double> offsets = deg.exposureOffsets(t);
+    const double tc = c == 1 ? t + x.trigger_s : t;  // this camera's true exposure time
+    FrameScene scene;
+    scene.texture_contrast = deg.textureContrast(tc);
+    const std::vector<double> offsets = deg.exposureOffsets(tc);
     acc = cv::Mat::zeros(h, w, CV_32F);
     for (double dt : offsets) {  // motion blur: average over the exposure
-      const std::vector<Box> bodies = deg.dynamicBodies(t + dt);
+      const std::vector<Box> bodies = deg.dynamicBodies(tc + dt);
       scene.dynamic = &bodies;
       const bool want_depth = c == 0 && o.truth && dt == offsets[offsets.size() / 2];
-      renderer.render(c, traj.pose(t + dt) * rig.stereo.T_b_c(c), scene, &rad,
+      renderer.render(c, traj.pose(tc + dt) * rig.stereo.T_b_c(c), scene, &rad,
                       want_depth ? &depth : nullptr);
       acc += rad;
     }
     acc /= static_cast<double>(offsets.size());
-    deg.finishImage(c, k, t, acc, &img);
+    deg.finishImage(c, k, tc, acc, &img);
     const fs::path p = mav0 / ("cam" + std::to_string(c)) / "data" / (name + ".png");
     if (!cv::imwrite(p.string(), img, png)) throw std::runtime_error(p.string() + ": write failed");
   }
   if (o.truth) {
     if (deg.exposureOffsets(t).size() % 2 == 0) {  // no sub-render exactly at t
-      FrameScene s0 = scene;
+      FrameScene s0;
+      s0.texture_contrast = deg.textureContrast(t);
       const std::vector<Box> bodies = deg.dynamicBodies(t);
       s0.dynamic = &bodies;
       renderer.render(0, traj.pose(t) * rig.stereo.T_b_c(0), s0, &rad, &depth);
@@ -189,28 +200,107 @@ void writeFrame(const FrameContext& x, int k) {
   }
 }
 
+// Renders and writes the frames with the given exposure indexes on `threads` workers (one
+// frame each at a time; per-frame noise streams make the bytes independent of the scheduling).
+void renderFrames(const FrameContext& ctx, const std::vector<int>& frames, int threads) {
+  const int n = static_cast<int>(frames.size());
+  std::atomic<int> next{0};
+  std::mutex err_mu;
+  std::string error;
+  auto worker = [&] {
+    for (int i = next++; i < n; i = next++) {
+      try {
+        writeFrame(ctx, frames[i]);
+      } catch (const std::exception& e) {
+        std::lock_guard<std::mutex> lock(err_mu);
+        if (error.empty()) error = e.what();
+        next = n;
+      }
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int i = 0; i < std::max(1, threads); ++i) pool.emplace_back(worker);
+  for (auto& th : pool) th.join();
+  if (!error.empty()) throw std::runtime_error(error);
+}
+
+// The output folders; true when dynamic masks are written.
+bool makeFolders(const fs::path& mav0, const SimOptions& o) {
+  for (const char* sub : {"cam0/data", "cam1/data", "imu0", "state_groundtruth_estimate0"})
+    fs::create_directories(mav0 / sub);
+  if (o.truth) fs::create_directories(mav0 / "truth" / "depth");
+  bool masks = false;
+  for (const Degradation& d : o.degradations) masks |= o.truth && d.name == "dynamic";
+  if (masks) fs::create_directories(mav0 / "truth" / "dynamic");
+  return masks;
+}
+
+// The recorded (fitted) or generated trajectory; *duration shrinks to what a recording covers.
+SplineTrajectory makeMotion(const SimOptions& o, double* duration) {
+  if (!o.trajectory_file.empty()) {
+    SplineTrajectory traj = fitTrajectory(readTrajectory(o.trajectory_file), o.duration_s + 0.5);
+    *duration = std::min(o.duration_s, traj.endSec() - 0.05);
+    if (*duration <= 0.1) throw std::runtime_error(o.trajectory_file + ": trajectory too short");
+    return traj;
+  }
+  SplineTrajectory traj =
+      makeTrajectory(o.motion, o.seed, *duration, sceneFlightBox(o.scene, o.seed), o.standstill_s);
+  traj.setOrigin(o.start_ns);
+  return traj;
+}
+
+// Exposure indexes k (true time t0 + k step, every step within [t0, t_end]) whose stamp
+// t0 + k step - shift also lies within the IMU's range [t0, t_end].
+std::vector<int> stampedExposures(const SimOptions& o, TimeNs t0, TimeNs t_end, TimeNs step,
+                                  TimeNs shift) {
+  const int n = static_cast<int>(std::floor(nsToSec(t_end - t0) * o.camera_rate_hz)) + 1;
+  std::vector<int> frames;
+  for (int k = 0; k < n; ++k) {
+    const TimeNs stamp = t0 + k * step - shift;
+    if (stamp >= t0 && stamp <= t_end) frames.push_back(k);
+  }
+  if (frames.empty()) throw std::invalid_argument("--time-offset: leaves no frame in the sequence");
+  return frames;
+}
+
+void checkTimingOptions(const SimOptions& o) {
+  if (!(std::abs(o.time_offset_s) <= 1.0))
+    throw std::invalid_argument("--time-offset: must be within [-1, 1] s");
+  if (!(std::abs(o.trigger_offset_s) <= 0.1))
+    throw std::invalid_argument("--trigger-offset: must be within [-0.1, 0.1] s");
+  if (!(o.imu_error_level >= 0.0 && o.imu_error_level <= 1.0))
+    throw std::invalid_argument("--imu-errors: level must be in [0, 1]");
+  if (o.imu_error_level > 0.0 && !o.imu_from.empty())
+    throw std::invalid_argument("--imu-errors: not with --imu-from (the real IMU is used)");
+}
+
+// What the estimator is not told (sensor.yaml stays nominal): mav0/truth/calibration.yaml.
+void writeTruthCalibration(const fs::path& mav0, const SimOptions& o, const ImuErrors& errors) {
+  fs::create_directories(mav0 / "truth");
+  std::ofstream y = openOut(mav0 / "truth" / "calibration.yaml");
+  y << std::setprecision(12)
+    << "# gvio sim: the true timing and IMU errors of this sequence. The estimator's inputs\n"
+       "# (cam0/cam1/imu0 sensor.yaml) hold the nominal calibration only.\n"
+       "# Kalibr's convention: t_imu = t_cam + timeshift_cam_imu (seconds).\n"
+    << "timeshift_cam_imu: " << o.time_offset_s << "\n"
+    << "# cam1 exposes this many seconds after cam0; both carry cam0's stamp.\n"
+    << "trigger_offset_cam1: " << o.trigger_offset_s << "\n"
+    << errors.yaml();
+}
+
 }  // namespace
 
 SimSummary simulate(const SimOptions& o) {
   const auto t_setup = std::chrono::steady_clock::now();
   if (o.out_dir.empty()) throw std::invalid_argument("simulate: no output folder");
   if (!(o.duration_s > 0.0)) throw std::invalid_argument("simulate: duration must be > 0");
+  checkTimingOptions(o);
   const RigCalibration rig = eurocRig();
   const bool recorded = !o.trajectory_file.empty();
 
   // 1. Motion, then a world that keeps objects off the path.
-  SplineTrajectory traj;
   double duration = o.duration_s;
-  if (recorded) {
-    const std::vector<StampedPose> poses = readTrajectory(o.trajectory_file);
-    traj = fitTrajectory(poses, o.duration_s + 0.5);
-    duration = std::min(o.duration_s, traj.endSec() - 0.05);
-    if (duration <= 0.1) throw std::runtime_error(o.trajectory_file + ": trajectory too short");
-  } else {
-    traj =
-        makeTrajectory(o.motion, o.seed, duration, sceneFlightBox(o.scene, o.seed), o.standstill_s);
-    traj.setOrigin(o.start_ns);
-  }
+  const SplineTrajectory traj = makeMotion(o, &duration);
   std::vector<Vec3> path;
   for (double t = 0.0; t <= duration + 0.3; t += 0.05) path.push_back(traj.pose(t).translation());
   WorldOptions wo;
@@ -228,7 +318,12 @@ SimSummary simulate(const SimOptions& o) {
   // 2. IMU and ground truth at 200 Hz.
   const TimeNs t0 = traj.origin();
   const TimeNs t_end = t0 + secToNs(duration);
-  ImuSynthResult imu = synthesizeImu(traj, t0, t_end, o.imu_rate_hz, rig.imu, o.noise_free, o.seed);
+  const ImuErrors imu_errors =
+      makeImuErrors(o.imu_error_level, o.imu_error_terms, o.seed, t0, t_end);
+  ImuSynthOptions imu_options;
+  imu_options.errors = imu_errors.any() ? &imu_errors : nullptr;
+  ImuSynthResult imu =
+      synthesizeImu(traj, t0, t_end, o.imu_rate_hz, rig.imu, o.noise_free, o.seed, imu_options);
   std::vector<GroundTruthState> gt = groundTruthStates(traj, imu);
   if (!o.imu_from.empty()) {
     imu.samples = readRealImu(o.imu_from, t0, t_end);
@@ -236,56 +331,38 @@ SimSummary simulate(const SimOptions& o) {
   }
 
   const fs::path dir(o.out_dir), mav0 = dir / "mav0";
-  for (const char* sub : {"cam0/data", "cam1/data", "imu0", "state_groundtruth_estimate0"})
-    fs::create_directories(mav0 / sub);
-  if (o.truth) fs::create_directories(mav0 / "truth" / "depth");
-  bool masks = false;
-  for (const Degradation& d : o.degradations) masks |= o.truth && d.name == "dynamic";
-  if (masks) fs::create_directories(mav0 / "truth" / "dynamic");
+  const bool masks = makeFolders(mav0, o);
 
   SimSummary sum;
   sum.world = world.description;
   sum.motion = trajectoryStats(traj, recorded ? 0.0 : std::min(o.standstill_s, duration), duration);
   sum.setup_seconds = secondsSince(t_setup);
 
-  // 3. Frames, rendered on `threads` workers (one frame each at a time; per-frame noise
-  // streams make the bytes independent of the scheduling).
+  // 3. Frames: exposures every frame_step from t0 (true time); stamped exposure - offset, and
+  // only those whose stamp lies within the IMU's time range are written.
   const TimeNs frame_step = static_cast<TimeNs>(std::llround(1e9 / o.camera_rate_hz));
-  const int n_frames = static_cast<int>(std::floor(nsToSec(t_end - t0) * o.camera_rate_hz)) + 1;
+  const TimeNs shift = secToNs(o.time_offset_s);
+  const std::vector<int> frames = stampedExposures(o, t0, t_end, frame_step, shift);
+  const int n_frames = static_cast<int>(frames.size());
   const auto t_render = std::chrono::steady_clock::now();
-  std::atomic<int> next{0};
-  std::mutex err_mu;
-  std::string error;
-  const FrameContext ctx{o, traj, deg, renderer, rig, mav0, t0, frame_step, masks};
-  auto worker = [&] {
-    for (int k = next++; k < n_frames; k = next++) {
-      try {
-        writeFrame(ctx, k);
-      } catch (const std::exception& e) {
-        std::lock_guard<std::mutex> lock(err_mu);
-        if (error.empty()) error = e.what();
-        next = n_frames;
-      }
-    }
-  };
-  std::vector<std::thread> pool;
-  for (int i = 0; i < std::max(1, o.threads); ++i) pool.emplace_back(worker);
-  for (auto& th : pool) th.join();
-  if (!error.empty()) throw std::runtime_error(error);
+  const FrameContext ctx{o,  traj,       deg,   renderer,           rig,  mav0,
+                         t0, frame_step, shift, o.trigger_offset_s, masks};
+  renderFrames(ctx, frames, o.threads);
   sum.render_seconds = secondsSince(t_render);
 
   // 4. Indexes and calibration last.
   for (int c = 0; c < 2; ++c) {
     std::ofstream csv = openOut(mav0 / ("cam" + std::to_string(c)) / "data.csv");
     csv << "#timestamp [ns],filename\n";
-    for (int k = 0; k < n_frames; ++k) {
-      const std::string name = std::to_string(t0 + k * frame_step);
+    for (int k : frames) {
+      const std::string name = std::to_string(t0 + k * frame_step - shift);
       csv << name << ',' << name << ".png\n";
     }
   }
   writeImuCsv(mav0 / "imu0" / "data.csv", imu.samples);
   writeEurocGroundTruth((mav0 / "state_groundtruth_estimate0" / "data.csv").string(), gt);
   writeStaticYamls(mav0, rig);
+  writeTruthCalibration(mav0, o, imu_errors);
   sum.frames = n_frames;
   sum.imu_samples = imu.samples.size();
   writeReadme(dir, o, world, sum.motion, n_frames, imu.samples.size(), rig);

@@ -7,6 +7,7 @@
 //   DIR/mav0/state_groundtruth_estimate0/data.csv, sensor.yaml   (200 Hz, with biases)
 //   DIR/mav0/truth/depth/<ns>.bin                 (--truth; format in truth.hpp)
 //   DIR/mav0/truth/dynamic/<ns>.png               (--truth with `dynamic`: 255 = moving body)
+//   DIR/mav0/truth/calibration.yaml               true time offsets and IMU errors
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -14,6 +15,7 @@
 #include "gvio/core/calibration.hpp"
 #include "gvio/io/dataset.hpp"
 #include "gvio/sim/degradations.hpp"
+#include "gvio/sim/imu_errors.hpp"
 #include "gvio/sim/trajectory.hpp"
 #include "gvio/sim/world.hpp"
 
@@ -42,6 +44,15 @@ struct SimOptions {
   // filters (mostly Paeth), ~4.5 ms at level 1. EuRoC's own files (stored, Paeth/Average)
   // decode in ~1.9 ms.
   int png_compression = -1;
+  // Camera-IMU time offset (s) in Kalibr's convention t_imu = t_cam + time_offset_s: the image
+  // exposed at true time t (IMU and ground-truth clock) is stamped t - time_offset_s. Only the
+  // README and mav0/truth/calibration.yaml record it, not the sensor.yaml files.
+  double time_offset_s = 0.0;
+  // cam1 exposes trigger_offset_s (s) after cam0; both images carry cam0's stamp.
+  double trigger_offset_s = 0.0;
+  // Deterministic IMU errors (imu_errors.hpp), level in [0, 1]; 0: the ideal sensor model.
+  double imu_error_level = 0.0;
+  ImuErrorTerms imu_error_terms;
 };
 
 struct SimSummary {

@@ -392,7 +392,15 @@ RayHit World::intersect(const V3f& o, const V3f& d, float t_max,
   float best_box_t = best;
   auto test_box = [&](const Box& b) {
     float tn, tf = best_box_t;
-    if (rayBox(o, inv_d, b.lo, b.hi, &tn, &tf) && tn > 1e-5f && tn < best_box_t) {
+    bool hit_box;
+    if (b.rotated) {
+      V3f ol, dl;
+      b.toLocal(o.data(), d.data(), ol.data(), dl.data());
+      hit_box = rayBox(ol, dl.cwiseInverse(), b.lo, b.hi, &tn, &tf);
+    } else {
+      hit_box = rayBox(o, inv_d, b.lo, b.hi, &tn, &tf);
+    }
+    if (hit_box && tn > 1e-5f && tn < best_box_t) {
       best_box_t = tn;
       best_box = &b;
     }
@@ -415,7 +423,13 @@ RayHit World::intersect(const V3f& o, const V3f& d, float t_max,
   }
   if (extra)
     for (const Box& b : *extra) test_box(b);
-  if (best_box) boxFaceHit(*best_box, o, d, inv_d, best_box_t, &hit);
+  if (best_box && best_box->rotated) {
+    V3f ol, dl;
+    best_box->toLocal(o.data(), d.data(), ol.data(), dl.data());
+    boxFaceHit(*best_box, ol, dl, dl.cwiseInverse(), best_box_t, &hit);
+  } else if (best_box) {
+    boxFaceHit(*best_box, o, d, inv_d, best_box_t, &hit);
+  }
   return hit;
 }
 
@@ -465,11 +479,19 @@ RayHit World::intersectCandidates(const float* o, const float* d, const Box* con
   for (int k = 0; k < n; ++k) {
     const float* lo = cand[k]->lo.data();
     const float* hi = cand[k]->hi.data();
+    const float *bo = o, *binv = inv;  // the ray in the box's frame
+    float ol[3], dl[3], il[3];
+    if (cand[k]->rotated) {  // a moving body: the slab test in its own frame
+      cand[k]->toLocal(o, d, ol, dl);
+      for (int a = 0; a < 3; ++a) il[a] = 1.0f / dl[a];
+      bo = ol;
+      binv = il;
+    }
     float t0 = 0.0f, t1 = best;
     int axis = 0;
     bool miss = false;
     for (int a = 0; a < 3; ++a) {
-      float ta = (lo[a] - o[a]) * inv[a], tb = (hi[a] - o[a]) * inv[a];
+      float ta = (lo[a] - bo[a]) * binv[a], tb = (hi[a] - bo[a]) * binv[a];
       if (ta > tb) std::swap(ta, tb);
       if (ta > t0) {
         t0 = ta;
@@ -488,16 +510,23 @@ RayHit World::intersectCandidates(const float* o, const float* d, const Box* con
     }
   }
   if (best_box) {
-    const int face = 2 * best_axis + (d[best_axis] > 0 ? 0 : 1);
+    const float *bo = o, *bd = d;
+    float ol[3], dl[3];
+    if (best_box->rotated) {
+      best_box->toLocal(o, d, ol, dl);
+      bo = ol;
+      bd = dl;
+    }
+    const int face = 2 * best_axis + (bd[best_axis] > 0 ? 0 : 1);
     const float* lo = best_box->lo.data();
-    const float p[3] = {o[0] + best * d[0] - lo[0], o[1] + best * d[1] - lo[1],
-                        o[2] + best * d[2] - lo[2]};
+    const float p[3] = {bo[0] + best * bd[0] - lo[0], bo[1] + best * bd[1] - lo[1],
+                        bo[2] + best * bd[2] - lo[2]};
     hit.t = best;
     hit.surface = best_box->texture[face];
     hit.shade = best_box->shade[face];
     hit.u = best_axis == 0 ? p[1] : p[0];
     hit.v = best_axis == 2 ? p[1] : p[2];
-    hit.cos_incidence = std::abs(d[best_axis]);
+    hit.cos_incidence = std::abs(bd[best_axis]);
   }
   return hit;
 }

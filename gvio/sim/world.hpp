@@ -21,6 +21,25 @@ struct Box {
   Eigen::Vector3f lo, hi;
   int texture[6] = {0, 0, 0, 0, 0, 0};
   float shade[6] = {1, 1, 1, 1, 1, 1};  // Lambertian factor of each face (fixed light)
+  // Rotating bodies (moving bodies only, never in World::boxes): lo/hi, faces and texture
+  // coordinates are in the body's own frame, placed at `centre` with orientation R_w_o (world
+  // <- body). Rays are transformed into that frame; static boxes keep the axis-aligned path.
+  bool rotated = false;
+  Eigen::Matrix3f R_w_o = Eigen::Matrix3f::Identity();
+  Eigen::Vector3f centre = Eigen::Vector3f::Zero();
+  // Centre of [lo, hi] in the world frame.
+  Eigen::Vector3f worldCentre() const {
+    const Eigen::Vector3f c = 0.5f * (lo + hi);
+    return rotated ? Eigen::Vector3f(centre + R_w_o * c) : c;
+  }
+  // The ray o + t d in the box's own frame (o, d unchanged when not rotated).
+  void toLocal(const float* o, const float* d, float* ol, float* dl) const {
+    const float v[3] = {o[0] - centre[0], o[1] - centre[1], o[2] - centre[2]};
+    for (int a = 0; a < 3; ++a) {  // R^T: column a of R_w_o
+      ol[a] = R_w_o(0, a) * v[0] + R_w_o(1, a) * v[1] + R_w_o(2, a) * v[2];
+      dl[a] = R_w_o(0, a) * d[0] + R_w_o(1, a) * d[1] + R_w_o(2, a) * d[2];
+    }
+  }
 };
 
 struct RayHit {

@@ -1,0 +1,161 @@
+// --time-offset and --trigger-offset against their definitions: an image exposed at true time
+// t is stamped t - time_offset (Kalibr: t_imu = t_cam + offset), cam1 exposes trigger_offset
+// after cam0 under cam0's stamp. The exposures themselves do not move, so every image must be
+// byte-identical to the one a run without offsets renders at the same true time.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "gvio/io/euroc_reader.hpp"
+#include "gvio/sim/simulator.hpp"
+
+namespace gvio::sim {
+namespace {
+namespace fs = std::filesystem;
+
+fs::path tmpDir(const std::string& name) {
+  const fs::path p =
+      fs::temp_directory_path() / ("gvio_timing_test_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(p);
+  return p;
+}
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+std::vector<TimeNs> stamps(const fs::path& mav0, int cam) {
+  std::vector<TimeNs> out;
+  std::ifstream in(mav0 / ("cam" + std::to_string(cam)) / "data.csv");
+  std::string line;
+  std::getline(in, line);
+  while (std::getline(in, line)) {
+    const std::string name = line.substr(0, line.find(','));
+    EXPECT_EQ(line, name + "," + name + ".png");  // the file is named by its stamp
+    out.push_back(std::stoll(name));
+  }
+  return out;
+}
+
+SimOptions baseOptions(const std::string& name) {
+  SimOptions o;
+  o.out_dir = tmpDir(name).string();
+  o.seed = 5;
+  o.duration_s = 0.4;
+  o.standstill_s = 0.1;
+  o.motion = MotionPreset::kFast;
+  o.supersample = 1;
+  o.truth = true;  // depth truth follows the images' names
+  return o;        // with image noise: its streams belong to the exposure, not the stamp
+}
+
+// The reference: no offsets. Shared by the tests below.
+struct Reference {
+  SimOptions o = baseOptions("ref");
+  Reference() { simulate(o); }
+  ~Reference() { fs::remove_all(o.out_dir); }
+  fs::path mav0() const { return fs::path(o.out_dir) / "mav0"; }
+};
+const Reference& reference() {
+  static Reference r;
+  return r;
+}
+
+std::string image(const fs::path& mav0, int cam, TimeNs stamp) {
+  return slurp(mav0 / ("cam" + std::to_string(cam)) / "data" / (std::to_string(stamp) + ".png"));
+}
+
+TEST(TimeOffset, StampsAreTheExposureTimeMinusTheOffsetAndTheImagesDoNotMove) {
+  const Reference& ref = reference();
+  const std::vector<TimeNs> ref_stamps = stamps(ref.mav0(), 0);
+  ASSERT_EQ(ref_stamps.size(), 9u);
+  SimOptions o = baseOptions("offset");
+  o.time_offset_s = 0.0237;
+  const SimSummary s = simulate(o);
+  const fs::path mav0 = fs::path(o.out_dir) / "mav0";
+  const std::vector<TimeNs> st = stamps(mav0, 0);
+  EXPECT_EQ(stamps(mav0, 1), st);
+  // The first exposure would be stamped before the first IMU sample: dropped.
+  ASSERT_EQ(st.size(), 8u);
+  EXPECT_EQ(s.frames, 8);
+  for (size_t i = 0; i < st.size(); ++i) {
+    const TimeNs exposure = ref_stamps[i + 1];  // true time, = the stamp without offset
+    EXPECT_EQ(st[i], exposure - 23700000);
+    for (int c = 0; c < 2; ++c) {
+      ASSERT_EQ(image(mav0, c, st[i]), image(ref.mav0(), c, exposure)) << "cam" << c << " " << i;
+    }
+    const std::string depth = "truth/depth/" + std::to_string(st[i]) + ".bin";
+    EXPECT_EQ(slurp(mav0 / depth),
+              slurp(ref.mav0() / ("truth/depth/" + std::to_string(exposure) + ".bin")));
+  }
+  // IMU and ground truth stay on the true clock, untouched.
+  EXPECT_EQ(slurp(mav0 / "imu0/data.csv"), slurp(ref.mav0() / "imu0/data.csv"));
+  EXPECT_EQ(slurp(mav0 / "state_groundtruth_estimate0/data.csv"),
+            slurp(ref.mav0() / "state_groundtruth_estimate0/data.csv"));
+  // The estimator is not told: the sensor.yaml files are the reference's; only the README and
+  // the truth file carry the offset.
+  for (const char* f : {"cam0/sensor.yaml", "cam1/sensor.yaml", "imu0/sensor.yaml"})
+    EXPECT_EQ(slurp(mav0 / f), slurp(ref.mav0() / f)) << f;
+  EXPECT_NE(slurp(mav0 / "truth/calibration.yaml").find("timeshift_cam_imu: 0.0237\n"),
+            std::string::npos);
+  EXPECT_NE(slurp(fs::path(o.out_dir) / "README.md").find("| camera-IMU time offset | 0.0237 s"),
+            std::string::npos);
+  EurocReader reader(o.out_dir);
+  EXPECT_EQ(reader.numFrames(), 8u);
+  EXPECT_TRUE(reader.warnings().empty());
+  fs::remove_all(o.out_dir);
+}
+
+TEST(TriggerOffset, RightCameraExposesLaterUnderTheLeftStamp) {
+  const Reference& ref = reference();
+  const std::vector<TimeNs> ref_stamps = stamps(ref.mav0(), 0);
+  SimOptions o = baseOptions("trigger");
+  o.noise_free = true;  // image noise is drawn per frame: compare the noise-free renders
+  SimOptions r = o;
+  r.out_dir = tmpDir("trigger_ref").string();
+  simulate(r);
+  o.trigger_offset_s = 0.05;  // one frame period: cam1 of frame k = cam1 of frame k + 1 without
+  o.time_offset_s = -0.031;   // and a negative camera-IMU offset at the same time
+  simulate(o);
+  const fs::path mav0 = fs::path(o.out_dir) / "mav0", rmav0 = fs::path(r.out_dir) / "mav0";
+  const std::vector<TimeNs> st = stamps(mav0, 0);
+  EXPECT_EQ(stamps(mav0, 1), st);
+  // Exposures 0..7 (the last, at 0.4 s, would be stamped after the last IMU sample).
+  ASSERT_EQ(st.size(), 8u);
+  for (size_t k = 0; k < st.size(); ++k) {
+    EXPECT_EQ(st[k], ref_stamps[k] + 31000000);
+    EXPECT_EQ(image(mav0, 0, st[k]), image(rmav0, 0, ref_stamps[k])) << k;
+    EXPECT_EQ(image(mav0, 1, st[k]), image(rmav0, 1, ref_stamps[k + 1])) << k;
+    if (k >= 3) {  // moving (the standstill ends at 0.1 s): a synchronised cam1 would differ
+      EXPECT_NE(image(mav0, 1, st[k]), image(rmav0, 1, ref_stamps[k])) << k;
+    }
+  }
+  const std::string truth = slurp(mav0 / "truth/calibration.yaml");
+  EXPECT_NE(truth.find("timeshift_cam_imu: -0.031\n"), std::string::npos);
+  EXPECT_NE(truth.find("trigger_offset_cam1: 0.05\n"), std::string::npos);
+  EurocReader reader(o.out_dir);
+  EXPECT_TRUE(reader.warnings().empty());
+  fs::remove_all(o.out_dir);
+  fs::remove_all(r.out_dir);
+}
+
+TEST(TimeOffset, RejectsOffsetsOutOfRange) {
+  SimOptions o = baseOptions("bad");
+  o.time_offset_s = 1.5;
+  EXPECT_THROW(simulate(o), std::invalid_argument);
+  o.time_offset_s = 0.0;
+  o.trigger_offset_s = -0.2;
+  EXPECT_THROW(simulate(o), std::invalid_argument);
+  o.trigger_offset_s = 0.0;
+  o.imu_error_level = 1.5;
+  EXPECT_THROW(simulate(o), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace gvio::sim
