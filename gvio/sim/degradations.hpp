@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "gvio/core/calibration.hpp"
+#include "gvio/sim/dynamic_bodies.hpp"
 #include "gvio/sim/photometric.hpp"
 #include "gvio/sim/trajectory.hpp"
 #include "gvio/sim/world.hpp"
@@ -28,8 +29,9 @@ struct Degradation {
 };
 
 // Names: blur, illumination, flicker, exposure, lowlight, dynamic, occlusion, lowtexture,
-// vignette, autoexposure, specular, repetitive, textureless (the last two change the world
-// when it is built: their windows are ignored).
+// vignette, autoexposure, specular, repetitive, textureless, nearobjects (repetitive,
+// textureless and nearobjects change the world when it is built; the first two ignore their
+// window, nearobjects places its objects at moments inside it).
 // Throws std::invalid_argument naming the bad item ("fog", "blur:2", "blur@3").
 std::vector<Degradation> parseDegradations(const std::string& list);
 std::string toString(const std::vector<Degradation>& list);
@@ -44,8 +46,9 @@ class DegradationModel {
  public:
   DegradationModel() = default;
   // Draws dynamic bodies along `traj` (they cross in front of the camera) and lens blobs.
-  // Adds the moving bodies' textures to `world`, makes its surfaces repetitive/textureless,
-  // draws lights and glossy faces (call before building the Renderer).
+  // Adds the moving bodies' textures and the near objects to `world`, makes its surfaces
+  // repetitive/textureless, draws lights and glossy faces (call before World::finalize() and
+  // building the Renderer).
   DegradationModel(std::vector<Degradation> list, uint64_t seed, const SplineTrajectory& traj,
                    const SE3& T_b_c0, double duration_s, int width, int height,
                    const SensorNoise& noise, World* world);
@@ -75,17 +78,15 @@ class DegradationModel {
   SpecularLights specularLights(double t, const Vec3& camera) const;
 
   const std::vector<Degradation>& list() const { return list_; }
+  const std::vector<MovingBody>& movingBodies() const { return bodies_; }
+  const std::vector<NearObject>& nearObjects() const { return near_; }
 
  private:
-  struct Body {
-    Vec3 centre0, velocity, half_size;
-    double t_cross;
-    int texture[6];
-  };
   std::vector<Degradation> list_;
   uint64_t seed_ = 0;
   SensorNoise noise_;
-  std::vector<Body> bodies_;
+  std::vector<MovingBody> bodies_;
+  std::vector<NearObject> near_;
   cv::Mat blob_alpha_[2];       // CV_32F lens-blob opacity per camera (empty: none)
   std::vector<float> normals_;  // table of standard normals for fast pixel noise
   float baseGain(int cam, int frame, double t) const;  // gain() without the exposure loop
