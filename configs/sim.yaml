@@ -12,6 +12,7 @@ pipeline:
   lost_min_features: 8  # tracking is lost below this many stereo features (for lost_frames frames)
   lost_frames: 10  # consecutive poor frames that declare loss
   max_time_gap_s: 0.5  # a longer gap between frames or IMU samples restarts the estimator (s)
+  restart_continue: true  # after a tracking loss, restart from the last state propagated by the IMU (same world frame) instead of re-initializing and stitching
   success_min_ratio: 0.9  # a run succeeds if it has poses for at least this fraction of its frames
   health:
     max_speed_mps: 10.0  # report health: diverged when the trajectory moves faster than this (m/s)

@@ -68,7 +68,34 @@ void Estimator::reset() {
   stats_.frames = frames;
 }
 
-void Estimator::initializeWith(const State& s) { given_init_ = s; }
+void Estimator::initializeWith(const State& s) {
+  given_init_ = s;
+  propagate_given_ = false;
+}
+
+bool Estimator::restartFromLatest() {
+  const State s = latestState();
+  if (!s.valid || !s.T_w_b.translation().allFinite() || !s.v_w.allFinite()) return false;
+  auto first = std::upper_bound(imu_.begin(), imu_.end(), s.t,
+                                [](TimeNs t, const ImuSample& m) { return t < m.t; });
+  if (first != imu_.begin()) --first;  // from the last sample at or before s.t
+  std::vector<ImuSample> imu(first, imu_.end());
+  reset();
+  imu_ = std::move(imu);
+  given_init_ = s;
+  propagate_given_ = true;
+  return true;
+}
+
+State Estimator::predict(const State& from, const ImuPreintegrator& preint) const {
+  State to = from;
+  const Mat3 R_i = from.T_w_b.rotation();
+  const double dt = preint.dt();
+  to.T_w_b = SE3(Mat3(R_i * preint.dR()), from.T_w_b.translation() + from.v_w * dt +
+                                              0.5 * g_w_ * dt * dt + R_i * preint.dp());
+  to.v_w = from.v_w + g_w_ * dt + R_i * preint.dv();
+  return to;
+}
 
 void Estimator::addImu(const ImuSample& s) {
   if (!s.gyro.allFinite() || !s.accel.allFinite()) return;  // unsafe to integrate: skip
@@ -127,9 +154,19 @@ State Estimator::addFrame(const FrameObservations& obs) {
   if (!initialized_) {
     if (given_init_) {
       State s = *given_init_;
+      stats_.init_method = "given";
+      if (propagate_given_) {
+        auto preint = obs.t > s.t ? preintegrate(s.t, obs.t, s.b_g, s.b_a) : nullptr;
+        if (!preint) {  // the IMU does not reach this frame yet: wait for a later one
+          pruneImu();
+          return invalid;
+        }
+        s = predict(s, *preint);
+        stats_.init_method = "continued";
+      }
       s.t = obs.t;
       given_init_.reset();
-      stats_.init_method = "given";
+      propagate_given_ = false;
       startWindow(obs, s);
     } else if (!tryInitialize(obs)) {
       pruneImu();
@@ -154,15 +191,9 @@ State Estimator::addFrame(const FrameObservations& obs) {
   f->t = obs.t;
   f->frame_index = obs.frame_index;
   f->imu_from_prev = preint;
-  const SE3 T_i = poseFromParams(last.pose.data());
-  const Mat3 R_i = T_i.rotation();
-  const Vec3 v_i(last.sb[0], last.sb[1], last.sb[2]);
-  const double dt = preint->dt();
-  const SE3 T_j(Mat3(R_i * preint->dR()),
-                T_i.translation() + v_i * dt + 0.5 * g_w_ * dt * dt + R_i * preint->dp());
-  poseToParams(T_j, f->pose.data());
-  const Vec3 v_j = v_i + g_w_ * dt + R_i * preint->dv();
-  for (int i = 0; i < 3; ++i) f->sb[i] = v_j[i];
+  const State pred = predict(toState(last), *preint);
+  poseToParams(pred.T_w_b, f->pose.data());
+  for (int i = 0; i < 3; ++i) f->sb[i] = pred.v_w[i];
   for (int i = 3; i < 9; ++i) f->sb[i] = last.sb[i];
   addObservations(f.get(), obs);
   window_.push_back(std::move(f));
@@ -673,7 +704,9 @@ void Estimator::updateStats() {
 
 void Estimator::pruneImu() {
   TimeNs keep_from;
-  if (initialized_ && !window_.empty()) {
+  if (given_init_ && propagate_given_) {
+    keep_from = given_init_->t;  // restartFromLatest: propagated from there
+  } else if (initialized_ && !window_.empty()) {
     keep_from = window_.back()->t - secToNs(std::max(0.05, cfg_.zupt_window_s + 0.05));
   } else {
     const TimeNs oldest = init_frames_.empty() ? (imu_.empty() ? 0 : imu_.back().t)

@@ -99,6 +99,11 @@ class Estimator {
   // Skips the initializer: the next frame starts the window at `s` (t is ignored), with the
   // configured initial prior. For tests with known truth and for re-localization.
   void initializeWith(const State& s);
+  // Recovery that keeps the world frame: forgets the window, landmarks and prior like reset(),
+  // but keeps the IMU samples and the newest state; the next frame starts a new window at that
+  // state propagated by the IMU to the frame's time (init method "continued"), with the
+  // configured initial prior. False, and nothing changed, without a valid finite newest state.
+  bool restartFromLatest();
 
   const BackendStats& stats() const { return stats_; }
   const TimerRegistry& timers() const { return timers_; }
@@ -120,6 +125,8 @@ class Estimator {
   void startWindow(const FrameObservations& obs, const State& s);
   std::shared_ptr<ImuPreintegrator> preintegrate(TimeNs t0, TimeNs t1, const Vec3& bg,
                                                  const Vec3& ba) const;
+  // `from` moved by a preintegrated interval (Forster eq. 33; biases kept).
+  State predict(const State& from, const ImuPreintegrator& preint) const;
   bool isKeyframe(const FrameState& f) const;
   bool detectStatic(const FrameState& cur) const;
   void recordStatic(const FrameState& cur);
@@ -158,6 +165,7 @@ class Estimator {
   std::vector<ImuSample> imu_;
   std::deque<FrameObservations> init_frames_;
   std::optional<State> given_init_;
+  bool propagate_given_ = false;  // given_init_ is a past state: propagate it to the frame
   bool initialized_ = false;
   EstimatorStatus status_ = EstimatorStatus::kUninitialized;
   int lost_count_ = 0;

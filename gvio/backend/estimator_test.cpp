@@ -365,6 +365,46 @@ TEST(Estimator, ReportsLostAndResets) {
   EXPECT_FALSE(s.valid);
 }
 
+// restartFromLatest after a blind stretch: the new window starts at the last state
+// propagated by the IMU, in the same world frame (no alignment needed against the truth the
+// estimator was started from), and keeps tracking; a plain reset() would re-initialize.
+TEST(Estimator, RestartFromLatestContinuesInTheSameWorldFrame) {
+  SimOptions o;
+  o.duration_s = 6.0;
+  o.seed = 4;
+  SimRun run = backend_test::simulate(o);
+  for (size_t k = 40; k < 50 && k < run.frames.size(); ++k) run.frames[k].features.clear();
+  Estimator est(run.rig, testConfig());
+  est.initializeWith(backend_test::trueState(run, run.frames[0].t));
+  int restarts = 0;
+  double first_err = -1, max_err = 0;
+  bool after = false;
+  backend_test::runEstimator(run, &est, [&](const State& s) {
+    if (est.status() == EstimatorStatus::kLost) {
+      EXPECT_TRUE(est.restartFromLatest());
+      EXPECT_FALSE(est.initialized());
+      ++restarts;
+      after = true;
+      return;
+    }
+    if (!after || !s.valid) return;
+    const double err = (s.T_w_b.translation() - backend_test::trueState(run, s.t).T_w_b.translation()).norm();
+    if (first_err < 0) first_err = err;
+    max_err = std::max(max_err, err);
+  });
+  std::printf("restarts %d, init %s, first error after restart %.4f m, max after %.4f m\n", restarts,
+              est.stats().init_method.c_str(), first_err, max_err);
+  EXPECT_GE(restarts, 1);
+  EXPECT_EQ(est.stats().init_method, "continued");
+  EXPECT_EQ(est.status(), EstimatorStatus::kTracking);
+  EXPECT_GE(first_err, 0.0);
+  EXPECT_LT(first_err, 0.05);  // the same world frame: absolute error, no alignment
+  EXPECT_LT(max_err, 0.10);
+  // Without a valid state there is nothing to continue from.
+  Estimator fresh(run.rig, testConfig());
+  EXPECT_FALSE(fresh.restartFromLatest());
+}
+
 TEST(BackendConfig, EveryParameterIsBoundWithDoc) {
   ConfigSchema schema;
   BackendConfig cfg;

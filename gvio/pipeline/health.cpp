@@ -67,7 +67,13 @@ RunHealth assessHealth(const std::vector<StampedPose>& trajectory, const HealthI
     h.status = "diverged";
   } else if (backend.failures > 0) {
     h.status = "warning";
-    h.reasons.push_back(std::to_string(backend.failures) + " restart(s): stitched trajectory");
+    const int stitched = backend.failures - backend.continued_restarts;
+    h.reasons.push_back(std::to_string(backend.failures) + " restart(s)" +
+                        (stitched > 0 ? ": " + std::to_string(stitched) + " stitched" : "") +
+                        (backend.continued_restarts > 0
+                             ? (stitched > 0 ? ", " : ": ") + std::to_string(backend.continued_restarts) +
+                                   " continued from the last state"
+                             : ""));
   }
   if (ate && ate->matched > 1) {
     h.has_ground_truth = true;

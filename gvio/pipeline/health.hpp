@@ -33,6 +33,7 @@ struct HealthInputs {
   double max_static_speed = 0.0;
   long outliers_dropped = 0;
   int failures = 0;
+  int continued_restarts = 0;  // of the failures: continued from the last state (not stitched)
   std::vector<std::string> failure_reasons;
 };
 

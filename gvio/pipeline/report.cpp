@@ -83,6 +83,7 @@ nlohmann::json makeRunReport(const RunResult& r, const ConfigSchema& config,
   j["failures"] = r.failures;
   j["failure_reasons"] = r.failure_reasons;
   j["segments"] = r.segments;
+  j["continued_restarts"] = r.continued_restarts;
   j["initialization"] = {{"method", r.init_method}, {"time_s", r.init_time_s}};
   j["wall_s"] = r.wall_s;
   j["fps"] = r.wall_s > 0 ? r.frames_processed / r.wall_s : 0.0;

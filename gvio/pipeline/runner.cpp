@@ -112,10 +112,12 @@ class BackendWorker {
       ++result_->frames_lost;
     }
     if (st == EstimatorStatus::kLost || st == EstimatorStatus::kDiverged || (s.valid && !finite)) {
-      restart(std::string("estimator ") + (finite ? toString(st) : "produced NaN"));
+      restart(std::string("estimator ") + (finite ? toString(st) : "produced NaN"),
+              st == EstimatorStatus::kLost && finite);
     } else if (est_.initialized() && poor_frames_ >= cfg_.pipeline.lost_frames) {
       restart("fewer than " + std::to_string(cfg_.pipeline.lost_min_features) +
-              " stereo features for " + std::to_string(poor_frames_) + " frames");
+                  " stereo features for " + std::to_string(poor_frames_) + " frames",
+              true);
     }
   }
 
@@ -146,16 +148,24 @@ class BackendWorker {
   }
 
  private:
-  void restart(const std::string& why) {
+  // A tracking loss (`lost`) may continue from the last state in the same world frame
+  // (pipeline.restart_continue); anything else starts from scratch in a stitched segment.
+  void restart(const std::string& why, bool lost = false) {
     if (!est_.initialized()) return;  // nothing to lose yet
-    spdlog::warn("tracking lost ({}), restarting the estimator", why);
     ++result_->failures;
-    result_->failure_reasons.push_back(why);
     result_->timers.merge(est_.timers(), "backend.");
     addStats();
-    est_.reset();
-    stitcher_.startSegment();
-    ++result_->segments;
+    if (lost && cfg_.pipeline.restart_continue && est_.restartFromLatest()) {
+      spdlog::warn("tracking lost ({}), restarting the estimator from its last state", why);
+      result_->failure_reasons.push_back(why + " (continued from the last state)");
+      ++result_->continued_restarts;
+    } else {
+      spdlog::warn("tracking lost ({}), restarting the estimator", why);
+      result_->failure_reasons.push_back(why);
+      est_.reset();
+      stitcher_.startSegment();
+      ++result_->segments;
+    }
     poor_frames_ = 0;
   }
 
@@ -313,6 +323,7 @@ RunResult Runner::run(DatasetReader& reader, const std::atomic<bool>* stop) {
       result.frames_total ? double(result.frames_with_pose) / result.frames_total : 0.0;
   result.success = !result.interrupted && ratio >= pc.success_min_ratio;
   result.backend_health.failures = result.failures;
+  result.backend_health.continued_restarts = result.continued_restarts;
   result.backend_health.failure_reasons = result.failure_reasons;
   result.health = assessHealth(result.trajectory, result.backend_health, pc.health);
   progress.finish();

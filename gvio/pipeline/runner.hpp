@@ -27,7 +27,8 @@ struct RunResult {
   size_t frames_lost = 0;        // processed frames without a pose (initializing or lost)
   int failures = 0;              // restarts after tracking loss
   std::vector<std::string> failure_reasons;
-  int segments = 0;
+  int segments = 0;              // stitched segments (restarts from scratch + 1)
+  int continued_restarts = 0;    // restarts that continued from the last state (no new segment)
   bool interrupted = false;      // stopped early (Ctrl-C): the outputs are partial
   bool success = false;          // poses for >= success_min_ratio of the frames, not interrupted
   // Back-end counts summed over the segments (zero-velocity test, outliers) and the

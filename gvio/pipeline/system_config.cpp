@@ -21,6 +21,9 @@ void bindSystemConfig(ConfigSchema& s, SystemConfig* c) {
   s.add("pipeline.lost_frames", &p.lost_frames, "consecutive poor frames that declare loss");
   s.add("pipeline.max_time_gap_s", &p.max_time_gap_s,
         "a longer gap between frames or IMU samples restarts the estimator (s)");
+  s.add("pipeline.restart_continue", &p.restart_continue,
+        "after a tracking loss, restart from the last state propagated by the IMU (same world "
+        "frame) instead of re-initializing and stitching");
   s.add("pipeline.success_min_ratio", &p.success_min_ratio,
         "a run succeeds if it has poses for at least this fraction of its frames");
   s.add("pipeline.health.max_speed_mps", &p.health.max_speed_mps,

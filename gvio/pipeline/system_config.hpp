@@ -26,6 +26,10 @@ struct PipelineConfig {
   int lost_min_features = 8;     // fewer stereo features than this for `lost_frames` frames
   int lost_frames = 10;
   double max_time_gap_s = 0.5;   // a larger gap between frames (or IMU) forces a restart
+  // After a tracking loss (estimator lost, too few stereo features) the new window starts at
+  // the last state propagated by the IMU, in the same world frame (Estimator::
+  // restartFromLatest); divergence, NaN and sensor gaps restart from scratch and are stitched.
+  bool restart_continue = true;
   double success_min_ratio = 0.9;  // paper's success rate: poses for >= 90% of the frames
   // Divergence indicators of report.json's "health" (gvio/pipeline/health.hpp), independent
   // of `success` and of ground truth.
