@@ -12,7 +12,7 @@ pipeline:
   lost_min_features: 8  # tracking is lost below this many stereo features (for lost_frames frames)
   lost_frames: 10  # consecutive poor frames that declare loss
   max_time_gap_s: 0.5  # a longer gap between frames or IMU samples restarts the estimator (s)
-  restart_continue: true  # after a tracking loss, restart from the last state propagated by the IMU (same world frame) instead of re-initializing and stitching
+  restart_continue: false  # after a tracking loss, restart from the last state propagated by the IMU (same world frame) instead of re-initializing and stitching
   success_min_ratio: 0.9  # a run succeeds if it has poses for at least this fraction of its frames
   health:
     max_speed_mps: 10.0  # report health: diverged when the trajectory moves faster than this (m/s)
@@ -146,7 +146,7 @@ backend:
     max_bias_g: 0.5  # diverged above this gyro bias (rad/s)
     max_bias_a: 3.0  # diverged above this accel bias (m/s^2)
     lost_min_landmarks: 6  # a frame observing fewer landmarks than this counts towards 'lost'
-    lost_frames: 5  # consecutive such frames before status() reports lost
+    lost_frames: 40  # consecutive such frames before status() reports lost
   marginalization:
     eigen_threshold: 1e-12  # relative eigenvalue (Jacobi-scaled prior Hessian) below which a direction is dropped
     fej: true  # linearize prior blocks at their first estimate (FEJ) in later marginalizations

@@ -348,6 +348,7 @@ TEST(Estimator, ReportsLostAndResets) {
   SimRun run = backend_test::simulate(o);
   for (size_t k = 20; k < run.frames.size(); ++k) run.frames[k].features.clear();  // blind
   BackendConfig cfg = testConfig();
+  cfg.lost_frames = 5;
   Estimator est(run.rig, cfg);
   est.initializeWith(backend_test::trueState(run, 0));
   backend_test::runEstimator(run, &est);
@@ -374,7 +375,9 @@ TEST(Estimator, RestartFromLatestContinuesInTheSameWorldFrame) {
   o.seed = 4;
   SimRun run = backend_test::simulate(o);
   for (size_t k = 40; k < 50 && k < run.frames.size(); ++k) run.frames[k].features.clear();
-  Estimator est(run.rig, testConfig());
+  BackendConfig cfg = testConfig();
+  cfg.lost_frames = 5;
+  Estimator est(run.rig, cfg);
   est.initializeWith(backend_test::trueState(run, run.frames[0].t));
   int restarts = 0;
   double first_err = -1, max_err = 0;

@@ -29,7 +29,9 @@ struct PipelineConfig {
   // After a tracking loss (estimator lost, too few stereo features) the new window starts at
   // the last state propagated by the IMU, in the same world frame (Estimator::
   // restartFromLatest); divergence, NaN and sensor gaps restart from scratch and are stitched.
-  bool restart_continue = true;
+  // Off: measured worse than a stitched restart where the view was dominated by a moving body
+  // (docs/pipeline.md, Recovery).
+  bool restart_continue = false;
   double success_min_ratio = 0.9;  // paper's success rate: poses for >= 90% of the frames
   // Divergence indicators of report.json's "health" (gvio/pipeline/health.hpp), independent
   // of `success` and of ground truth.
