@@ -14,6 +14,7 @@
 
 #include "apps/commands.hpp"
 #include "apps/run_common.hpp"
+#include "gvio/core/atomic_file.hpp"
 #include "gvio/io/dataset_catalog.hpp"
 
 namespace gvio::cli {
@@ -109,7 +110,7 @@ void addBench(CLI::App& app, ExitCode* rc) {
       label_of[e.path] = e.label;
     }
     std::map<std::pair<std::string, std::string>, Cell> cells;
-    std::ofstream raw(fs::path(*out) / "runs.csv");
+    std::ostringstream raw;  // rewritten whole (atomically) after each run
     raw << "dataset,config,run,success,ate_rmse_m,frames,with_pose,failures,fps,wall_s\n";
     for (const auto& ds : sets) {
       const std::string ds_name = label_of[ds];
@@ -134,12 +135,12 @@ void addBench(CLI::App& app, ExitCode* rc) {
           raw << ds_name << "," << c.label << "," << r << "," << ok << "," << ate << ","
               << o.result.frames_total << "," << o.result.frames_with_pose << ","
               << o.result.failures << "," << fps << "," << o.result.wall_s << "\n";
-          raw.flush();
+          writeFileAtomic((fs::path(*out) / "runs.csv").string(), raw.str());
         }
       }
     }
     // Table I: ATE RMSE (m) per sequence, mean over runs; X = every run failed, * = some.
-    std::ofstream md(fs::path(*out) / "table.md"), csv(fs::path(*out) / "table.csv");
+    std::ostringstream md, csv;
     md << "| config |";
     csv << "config";
     for (const auto& ds : sets) {
@@ -174,7 +175,7 @@ void addBench(CLI::App& app, ExitCode* rc) {
     std::vector<std::string> groups;
     for (const auto& e : entries)
       if (std::find(groups.begin(), groups.end(), e.group) == groups.end()) groups.push_back(e.group);
-    std::ofstream t1(fs::path(*out) / "table1.md"), t2(fs::path(*out) / "table2.md");
+    std::ostringstream t1, t2;
     t1 << "| |";
     for (const auto& g : groups) {
       for (const auto& e : entries)
@@ -239,7 +240,7 @@ void addBench(CLI::App& app, ExitCode* rc) {
     t1 << legend << (not_found.empty() ? "" : "Not found (not run): " + not_found + "\n");
     t2 << legend << (not_found.empty() ? "" : "Not found (not run): " + not_found + "\n");
     // Table IV: per-module timing (mean ms per call, averaged over runs and datasets).
-    std::ofstream tmd(fs::path(*out) / "timing.md");
+    std::ostringstream tmd;
     tmd << "| timer |";
     for (const auto& c : cfgs) tmd << " " << c.label << " |";
     tmd << "\n|---|";
@@ -263,6 +264,10 @@ void addBench(CLI::App& app, ExitCode* rc) {
       }
       tmd << "\n";
     }
+    for (const auto& [name, text] : {std::pair<const char*, const std::ostringstream*>{"table.md", &md},
+                                     {"table.csv", &csv}, {"table1.md", &t1}, {"table2.md", &t2},
+                                     {"timing.md", &tmd}})
+      writeFileAtomic((fs::path(*out) / name).string(), text->str());
     std::printf("wrote %s/table1.md, table2.md, table.md, table.csv, timing.md, runs.csv\n", out->c_str());
     std::ifstream show(fs::path(*out) / "table1.md");
     std::printf("%s", std::string(std::istreambuf_iterator<char>(show), {}).c_str());

@@ -57,10 +57,7 @@ void addDemo(CLI::App& app, ExitCode* rc) {
     std::printf("demo: running gvio on it (ground truth from the simulator) ...\n");
     std::fflush(stdout);
     RunOutcome o = runDataset(req, installStopHandler());
-    std::printf("%s", runSummary(o.result, o.outputs.ate ? &*o.outputs.ate : nullptr).c_str());
-    std::printf("demo: wrote %s, %s, %s\n", o.outputs.trajectory.c_str(), o.outputs.report.c_str(),
-                o.outputs.plot.empty() ? "(no plot)" : o.outputs.plot.c_str());
-    rc->value = o.result.interrupted ? 130 : (o.result.success ? 0 : 3);
+    rc->value = reportOutcome(o, "demo: ");
   });
 }
 

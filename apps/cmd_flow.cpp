@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "apps/commands.hpp"
+#include "gvio/core/atomic_file.hpp"
 #include "gvio/learned/npy.hpp"
 #include "gvio/learned/searaft_flow.hpp"
 
@@ -95,7 +96,7 @@ int runFlow(const FlowRequest& q) {
        {{"context", tp.context}, {"features", tp.features}, {"pyramid", tp.pyramid},
         {"lookup", tp.lookup}, {"update", tp.update}, {"heads", tp.heads},
         {"upsample", tp.upsample}}}};
-  std::ofstream(fs::path(q.out) / "timing.json") << j.dump(2) << "\n";
+  writeFileAtomic((fs::path(q.out) / "timing.json").string(), j.dump(2) + "\n");
   std::printf("gvio flow: %dx%d, model %s, %d iteration(s), scale %d%s: min %.1f ms, median %.1f ms "
               "over %zu run(s)\n  context %.1f  features %.1f  lookup %.1f  update %.1f  heads %.1f  "
               "upsample %.1f ms\n  wrote %s/{flow.npy,info.npy,variance.npy,sigma.png,timing.json}\n",

@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "apps/commands.hpp"
+#include "gvio/core/atomic_file.hpp"
 #include "gvio/frontend/frontend.hpp"
 #include "gvio/frontend/frontend_draw.hpp"
 #include "gvio/io/euroc_reader.hpp"
@@ -134,9 +135,9 @@ int runFrontend(const FrontendRequest& q) {
   }
   f.reset();
   fs::rename(tmp, csv);
-  std::ofstream(fs::path(q.out) / "frontend_config.yaml") << schema.toYaml();
-  std::ofstream(fs::path(q.out) / "frontend_summary.json")
-      << summaryJson(fe, schema).dump(2) << "\n";
+  writeFileAtomic((fs::path(q.out) / "frontend_config.yaml").string(), schema.toYaml());
+  writeFileAtomic((fs::path(q.out) / "frontend_summary.json").string(),
+                  summaryJson(fe, schema).dump(2) + "\n");
   for (const std::string& w : reader.warnings()) std::fprintf(stderr, "warning: %s\n", w.c_str());
 
   const FrontendStats& t = fe.totalStats();

@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "apps/commands.hpp"
+#include "gvio/core/atomic_file.hpp"
 #include "gvio/io/euroc_reader.hpp"
 #include "gvio/io/text_util.hpp"
 #include "gvio/io/trajectory_io.hpp"
@@ -91,9 +92,7 @@ nlohmann::json scoresJson(const RenderScores& s) {
 }
 
 void writeJson(const fs::path& p, const nlohmann::json& j) {
-  std::ofstream out(p);
-  out << j.dump(2) << "\n";
-  if (!out) throw std::runtime_error(p.string() + ": cannot write");
+  writeFileAtomic(p.string(), j.dump(2) + "\n");
 }
 
 ConfigSchema bindConfigs(MappingConfig* m, FrontendConfig* fe,

@@ -30,10 +30,7 @@ void addRun(CLI::App& app, ExitCode* rc) {
     const auto* stop = installStopHandler();
     RunOutcome o = runDataset(*req, stop);
     std::fprintf(stderr, "preset: %s\n", o.preset_used.empty() ? "(built-in defaults)" : o.preset_used.c_str());
-    std::printf("%s", runSummary(o.result, o.outputs.ate ? &*o.outputs.ate : nullptr).c_str());
-    std::printf("wrote %s, %s%s%s\n", o.outputs.trajectory.c_str(), o.outputs.report.c_str(),
-                o.outputs.plot.empty() ? "" : ", ", o.outputs.plot.c_str());
-    rc->value = o.result.interrupted ? 130 : (o.result.success ? 0 : 3);
+    rc->value = reportOutcome(o, "");
   });
 }
 

@@ -1,4 +1,5 @@
 // gvio: stereo visual-inertial odometry. One subcommand per file (cmd_*.cpp).
+#include <csignal>
 #include <cstdio>
 #include <exception>
 
@@ -8,6 +9,9 @@
 int main(int argc, char** argv) {
   // Frame-rate loops reuse their large buffers instead of page-faulting fresh ones.
   gvio::keepFreedMemoryForReuse();
+  // A file-size limit (ulimit -f) then fails the write with EFBIG, reported like a full disk,
+  // instead of killing the process with half-written outputs.
+  std::signal(SIGXFSZ, SIG_IGN);
   CLI::App app{"gvio: geometry-verified stereo visual-inertial odometry"};
   app.require_subcommand(1);
   gvio::cli::ExitCode rc;
@@ -22,7 +26,9 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    // CLI11 prints the message (or the help); its own codes (104, 106, 109, ...) become the
+    // documented 1 for every usage error, 0 for --help.
+    return app.exit(e) == 0 ? 0 : 1;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "gvio: error: %s\n", e.what());
     return 1;

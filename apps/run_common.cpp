@@ -1,12 +1,15 @@
 #include "apps/run_common.hpp"
 #include "apps/learned_hooks.hpp"
 
+#include <algorithm>
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 
+#include "gvio/core/atomic_file.hpp"
 #include "gvio/io/dataset_open.hpp"
 
 #ifndef GVIO_DEFAULT_CONFIG_DIR
@@ -63,24 +66,90 @@ std::string defaultPreset(const std::string& dataset) {
   return fs::exists(preset) ? preset.string() : "";
 }
 
+namespace {
+
+bool overridden(const std::vector<std::string>& overrides, const std::string& key) {
+  for (const auto& o : overrides)
+    if (o.rfind(key + "=", 0) == 0) return true;
+  return false;
+}
+
+// docs/datasets.md: a bag's calibration comes from camchain.yaml / imu.yaml beside it. The
+// preset gvio picked by itself (viode.yaml for any bag) must not hide them; a preset named
+// with --config and --set dataset.calibration=... still win.
+void preferFilesBesideBag(const RunRequest& req, const std::string& format, DatasetConfig* d) {
+  if (!req.preset.empty() || format != "rosbag") return;
+  fs::path bag(req.dataset);
+  if (fs::is_directory(bag))
+    for (const auto& e : fs::directory_iterator(bag))
+      if (e.is_regular_file() && e.path().extension() == ".bag") bag = e.path();
+  const fs::path dir = bag.parent_path();
+  for (const fs::path& c : {fs::path(bag.string() + ".camchain.yaml"), dir / "camchain.yaml"}) {
+    if (d->calibration.empty() || overridden(req.overrides, "dataset.calibration") ||
+        !fs::is_regular_file(c))
+      continue;
+    std::fprintf(stderr, "gvio: note: using %s beside the bag (not the preset's %s)\n",
+                 c.string().c_str(), d->calibration.c_str());
+    d->calibration.clear();
+  }
+  for (const fs::path& c : {fs::path(bag.string() + ".imu.yaml"), dir / "imu.yaml"}) {
+    if (!fs::is_regular_file(c) || overridden(req.overrides, "dataset.imu_calibration")) continue;
+    d->imu_calibration.clear();
+    // The preset's IMU noise values would replace the file's: the file beside the bag wins.
+    for (auto [key, v] : {std::pair{"dataset.imu_gyro_noise_density", &d->imu_gyro_noise_density},
+                          {"dataset.imu_gyro_random_walk", &d->imu_gyro_random_walk},
+                          {"dataset.imu_accel_noise_density", &d->imu_accel_noise_density},
+                          {"dataset.imu_accel_random_walk", &d->imu_accel_random_walk}})
+      if (!overridden(req.overrides, key)) *v = 0.0;
+    break;
+  }
+}
+
+// The ground truth: --gt must read (checked now, not after the run); the dataset's own is
+// used when it reads, else the run goes on without evaluation (a warning says why).
+std::string checkedGroundTruth(const RunRequest& req, const DatasetReader& reader) {
+  if (!req.gt.empty()) {
+    if (!fs::is_regular_file(req.gt)) throw std::runtime_error(req.gt + ": --gt file not found");
+    readTrajectory(req.gt);  // throws "FILE:LINE: what is wrong"
+    return req.gt;
+  }
+  if (!reader.groundTruthPath()) return "";
+  try {
+    readTrajectory(*reader.groundTruthPath());
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "gvio: warning: the dataset's ground truth is unusable, no evaluation: %s\n",
+                 e.what());
+    return "";
+  }
+  return *reader.groundTruthPath();
+}
+
+}  // namespace
+
 RunOutcome runDataset(const RunRequest& req, const std::atomic<bool>* stop) {
   RunOutcome out;
   SystemConfig cfg;
   out.preset_used = req.preset.empty() ? defaultPreset(req.dataset) : req.preset;
   ConfigSchema schema = loadSystemConfig(&cfg, out.preset_used, req.overrides);
   if (req.quiet) cfg.pipeline.progress = false;
+  if (!req.no_write) ensureWritableDir(req.out_dir, "--out folder");
+  if (!fs::exists(req.dataset)) throw std::runtime_error(req.dataset + ": dataset not found");
+  if (cfg.dataset.format == "auto" || cfg.dataset.format == "rosbag")
+    preferFilesBesideBag(req, detectDatasetFormat(req.dataset), &cfg.dataset);
   auto reader = cli::openDataset(req.dataset, cfg.dataset);
-  for (const auto& w : reader->warnings()) std::fprintf(stderr, "gvio: warning: %s\n", w.c_str());
-  std::string gt = req.gt;
-  if (gt.empty() && reader->groundTruthPath()) {
-    gt = *reader->groundTruthPath();
+  const std::vector<std::string> open_warnings = reader->warnings();
+  for (const auto& w : open_warnings) std::fprintf(stderr, "gvio: warning: %s\n", w.c_str());
+  std::string gt = checkedGroundTruth(req, *reader);
+  if (req.gt.empty() && !gt.empty()) {
     // Ground truth the reader converted (a bag's /odometry, 4Seasons' GNSS poses in the IMU
     // frame) lives in a temporary file: keep a copy with the outputs, for `gvio eval`.
     const std::string ds = fs::weakly_canonical(req.dataset).string();
     if (!req.no_write && fs::weakly_canonical(gt).string().rfind(ds, 0) != 0) {
-      fs::create_directories(req.out_dir);
       const fs::path copy = fs::path(req.out_dir) / "groundtruth.txt";
-      fs::copy_file(gt, copy, fs::copy_options::overwrite_existing);
+      std::ifstream in(gt, std::ios::binary);
+      std::stringstream bytes;
+      bytes << in.rdbuf();
+      writeFileAtomic(copy.string(), bytes.str());
       gt = copy.string();
     }
   }
@@ -88,6 +157,11 @@ RunOutcome runDataset(const RunRequest& req, const std::atomic<bool>* stop) {
   const LearnedHooks learned = learnedHooks(cfg.searaft);
   runner.setLearned(learned.stereo, learned.temporal);
   out.result = runner.run(*reader, stop);
+  // Problems met while streaming (an undecodable image) were counted in the reader; name them
+  // on the console too, not only in report.json.
+  for (const auto& w : out.result.dataset_warnings)
+    if (std::find(open_warnings.begin(), open_warnings.end(), w) == open_warnings.end())
+      std::fprintf(stderr, "gvio: warning: %s\n", w.c_str());
   if (!req.no_write) {
     out.outputs = writeRunOutputs(req.out_dir, out.result, schema, req.dataset, gt);
   } else if (!gt.empty()) {
@@ -98,6 +172,22 @@ RunOutcome runDataset(const RunRequest& req, const std::atomic<bool>* stop) {
     }
   }
   return out;
+}
+
+int reportOutcome(const RunOutcome& o, const std::string& prefix) {
+  std::printf("%s", runSummary(o.result, o.outputs.ate ? &*o.outputs.ate : nullptr).c_str());
+  std::string wrote;
+  for (const std::string* p : {&o.outputs.trajectory, &o.outputs.report, &o.outputs.config,
+                               &o.outputs.eval_json, &o.outputs.plot, &o.outputs.map})
+    if (!p->empty()) wrote += (wrote.empty() ? "" : ", ") + *p;
+  if (!wrote.empty()) std::printf("%swrote %s\n", prefix.c_str(), wrote.c_str());
+  std::fflush(stdout);
+  for (const auto& e : o.outputs.errors) std::fprintf(stderr, "gvio: error: %s\n", e.c_str());
+  if (!o.result.error.empty())
+    std::fprintf(stderr, "gvio: error: the run stopped after %zu frames: %s\n",
+                 o.result.frames_processed, o.result.error.c_str());
+  if (!o.outputs.errors.empty() || !o.result.error.empty()) return 1;
+  return o.result.interrupted ? 130 : (o.result.success ? 0 : 3);
 }
 
 }  // namespace gvio::cli

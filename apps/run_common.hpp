@@ -41,7 +41,15 @@ struct RunOutcome {
   std::string preset_used;
 };
 
+// Checks what can be checked before the run (the output folder is a writable folder, the
+// --gt file reads, pipeline.start_frame is inside the dataset), runs, writes the outputs.
+// Throws (exit 1) on those checks; errors during the run end it with partial outputs.
 RunOutcome runDataset(const RunRequest& req, const std::atomic<bool>* stop);
+
+// Prints the summary, "wrote ..." for the files that were written and one "gvio: error:" line
+// per file that was not or for the error that stopped the run; returns the exit code: 1 for
+// an error (in the run or writing its outputs), 130 interrupted, 3 unsuccessful, 0 success.
+int reportOutcome(const RunOutcome& o, const std::string& prefix);
 
 // SIGINT/SIGTERM set this flag (a signal handler can only reach a global); the pipeline
 // polls it and stops cleanly, writing what is done marked partial.

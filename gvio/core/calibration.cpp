@@ -1,7 +1,10 @@
 #include "gvio/core/calibration.hpp"
 
+#include "gvio/core/atomic_file.hpp"
+
 #include <yaml-cpp/yaml.h>
 
+#include <cmath>
 #include <fstream>
 #include <iomanip>
 #include <sstream>
@@ -71,13 +74,35 @@ Mat4 matrix4(const YAML::Node& n, const std::string& key, const std::string& pat
     fail(path, "field '" + key + "' is not a 4x4 matrix");
   }
   if (v.size() != 16) fail(path, "field '" + key + "' must hold 16 numbers");
+  for (double x : v)
+    if (!std::isfinite(x)) fail(path, "field '" + key + "' holds a non-finite value (NaN or inf)");
   Mat4 T;
   for (int r = 0; r < 4; ++r)
     for (int c = 0; c < 4; ++c) T(r, c) = v[r * 4 + c];
   const Mat3 R = T.block<3, 3>(0, 0);
   if ((R * R.transpose() - Mat3::Identity()).norm() > 1e-4 || R.determinant() < 0)
     fail(path, "field '" + key + "' is not a rigid transform (rotation not orthonormal)");
+  if ((T.block<1, 4>(3, 0) - Eigen::RowVector4d(0, 0, 0, 1)).norm() > 1e-9)
+    fail(path, "field '" + key + "' is not a rigid transform (last row is not [0, 0, 0, 1])");
   return T;
+}
+
+// A noise density, random walk or rate: must be > 0 (0 or negative noise makes the IMU
+// factors infinitely confident; a rate of 0 has no sample spacing).
+double positive(const YAML::Node& n, const std::string& key, const std::string& path) {
+  const double v = number(n, key, path);
+  if (!(v > 0.0) || !std::isfinite(v))
+    fail(path, "field '" + key + "' must be a positive number, got " + need(n, key, path).as<std::string>());
+  return v;
+}
+
+// The two cameras must be distinct views: a zero baseline (cam1's pose equal to cam0's)
+// makes stereo triangulation impossible.
+void checkStereoBaseline(const SE3& T_b_c0, const SE3& T_b_c1, const std::string& path) {
+  const double baseline = (T_b_c0.inverse() * T_b_c1).translation().norm();
+  if (!(baseline > 1e-4))
+    fail(path, "cam1's extrinsics put it at cam0's position (stereo baseline " +
+                   std::to_string(baseline) + " m): the two cameras need distinct poses");
 }
 
 SE3 rigid(const Mat4& T) { return SE3(so3::normalize(T.block<3, 3>(0, 0)), Vec3(T.block<3, 1>(0, 3))); }
@@ -117,18 +142,18 @@ std::shared_ptr<const CameraModel> readEurocCameraYaml(const std::string& path, 
     fail(path, "sensor_type is not 'camera'");
   auto cam = cameraFrom(n, path, "distortion_coefficients");
   if (T_b_c) *T_b_c = rigid(matrix4(n, "T_BS", path));
-  if (rate_hz) *rate_hz = n["rate_hz"] ? number(n, "rate_hz", path) : 20.0;
+  if (rate_hz) *rate_hz = n["rate_hz"] ? positive(n, "rate_hz", path) : 20.0;
   return cam;
 }
 
 ImuCalibration readEurocImuYaml(const std::string& path) {
   const YAML::Node n = loadYaml(path);
   ImuCalibration imu;
-  imu.gyro_noise_density = number(n, "gyroscope_noise_density", path);
-  imu.gyro_random_walk = number(n, "gyroscope_random_walk", path);
-  imu.accel_noise_density = number(n, "accelerometer_noise_density", path);
-  imu.accel_random_walk = number(n, "accelerometer_random_walk", path);
-  imu.rate_hz = n["rate_hz"] ? number(n, "rate_hz", path) : 200.0;
+  imu.gyro_noise_density = positive(n, "gyroscope_noise_density", path);
+  imu.gyro_random_walk = positive(n, "gyroscope_random_walk", path);
+  imu.accel_noise_density = positive(n, "accelerometer_noise_density", path);
+  imu.accel_random_walk = positive(n, "accelerometer_random_walk", path);
+  imu.rate_hz = n["rate_hz"] ? positive(n, "rate_hz", path) : 200.0;
   if (n["T_BS"]) imu.T_b_i = rigid(matrix4(n, "T_BS", path));
   return imu;
 }
@@ -139,6 +164,7 @@ RigCalibration readEurocCalibration(const std::string& mav0_dir) {
   double rate = 20.0;
   auto c0 = readEurocCameraYaml(mav0_dir + "/cam0/sensor.yaml", &T0, &rate);
   auto c1 = readEurocCameraYaml(mav0_dir + "/cam1/sensor.yaml", &T1);
+  checkStereoBaseline(T0, T1, mav0_dir + "/cam1/sensor.yaml");
   rig.imu = readEurocImuYaml(mav0_dir + "/imu0/sensor.yaml");
   // Express camera extrinsics relative to the IMU: gvio's body frame is the IMU frame.
   const SE3 T_i_b = rig.imu.T_b_i.inverse();
@@ -164,6 +190,7 @@ StereoCalibration readKalibrCamchain(const std::string& path) {
       fail(path, key + ": missing 'T_cam_imu' (or 'T_imu_cam')");
     }
   }
+  checkStereoBaseline(T_b_c[0], T_b_c[1], path);
   return StereoCalibration(cams[0], cams[1], T_b_c[0], T_b_c[1]);
 }
 
@@ -171,11 +198,11 @@ ImuCalibration readKalibrImu(const std::string& path) {
   const YAML::Node root = loadYaml(path);
   const YAML::Node n = root["imu0"] ? root["imu0"] : root;
   ImuCalibration imu;
-  imu.gyro_noise_density = number(n, "gyroscope_noise_density", path);
-  imu.gyro_random_walk = number(n, "gyroscope_random_walk", path);
-  imu.accel_noise_density = number(n, "accelerometer_noise_density", path);
-  imu.accel_random_walk = number(n, "accelerometer_random_walk", path);
-  imu.rate_hz = n["update_rate"] ? number(n, "update_rate", path) : 200.0;
+  imu.gyro_noise_density = positive(n, "gyroscope_noise_density", path);
+  imu.gyro_random_walk = positive(n, "gyroscope_random_walk", path);
+  imu.accel_noise_density = positive(n, "accelerometer_noise_density", path);
+  imu.accel_random_walk = positive(n, "accelerometer_random_walk", path);
+  imu.rate_hz = n["update_rate"] ? positive(n, "update_rate", path) : 200.0;
   return imu;
 }
 
@@ -197,8 +224,7 @@ void writeT(std::ostream& o, const SE3& T) {
 
 void writeEurocCameraYaml(const std::string& path, const CameraModel& cam, const SE3& T_b_c,
                           double rate_hz, const std::string& comment) {
-  std::ofstream o(path);
-  if (!o) fail(path, "cannot write file");
+  std::ostringstream o;
   const auto p = cam.params();
   o << "%YAML:1.0\n# General sensor definitions.\nsensor_type: camera\ncomment: " << comment
     << "\n\n# Sensor extrinsics wrt. the body-frame.\n";
@@ -214,11 +240,11 @@ void writeEurocCameraYaml(const std::string& path, const CameraModel& cam, const
   o << "distortion_coefficients: [";
   for (size_t i = 4; i < p.size(); ++i) o << (i > 4 ? ", " : "") << p[i];
   o << "]" << (ds ? " # xi, alpha" : "") << "\n\n";
+  writeFileAtomic(path, o.str());
 }
 
 void writeKalibrCamchain(const std::string& path, const StereoCalibration& stereo) {
-  std::ofstream o(path);
-  if (!o) fail(path, "cannot write file");
+  std::ostringstream o;
   o << std::setprecision(17);
   for (int i = 0; i < 2; ++i) {
     const CameraModel& cam = stereo.camera(i);
@@ -238,22 +264,22 @@ void writeKalibrCamchain(const std::string& path, const StereoCalibration& stere
     }
     o << "  resolution: [" << cam.width() << ", " << cam.height() << "]\n";
   }
+  writeFileAtomic(path, o.str());
 }
 
 void writeKalibrImu(const std::string& path, const ImuCalibration& imu) {
-  std::ofstream o(path);
-  if (!o) fail(path, "cannot write file");
+  std::ostringstream o;
   o << std::setprecision(17) << "imu0:\n"
     << "  accelerometer_noise_density: " << imu.accel_noise_density << "\n"
     << "  accelerometer_random_walk: " << imu.accel_random_walk << "\n"
     << "  gyroscope_noise_density: " << imu.gyro_noise_density << "\n"
     << "  gyroscope_random_walk: " << imu.gyro_random_walk << "\n"
     << "  update_rate: " << imu.rate_hz << "\n";
+  writeFileAtomic(path, o.str());
 }
 
 void writeEurocImuYaml(const std::string& path, const ImuCalibration& imu) {
-  std::ofstream o(path);
-  if (!o) fail(path, "cannot write file");
+  std::ostringstream o;
   o << "%YAML:1.0\n#Default imu sensor yaml file\nsensor_type: imu\ncomment: VI-Sensor IMU "
        "(ADIS16448)\n\n# Sensor extrinsics wrt. the body-frame.\n";
   writeT(o, imu.T_b_i);
@@ -268,6 +294,7 @@ void writeEurocImuYaml(const std::string& path, const ImuCalibration& imu) {
     << "  # [ m / s^2 / sqrt(Hz) ]   ( accel \"white noise\" )\n"
     << "accelerometer_random_walk: " << imu.accel_random_walk
     << "    # [ m / s^3 / sqrt(Hz) ].  ( accel bias diffusion )\n\n";
+  writeFileAtomic(path, o.str());
 }
 
 RigCalibration eurocRig() {

@@ -154,5 +154,73 @@ TEST(Calibration, ErrorsNameFileAndField) {
   std::filesystem::remove_all(dir);
 }
 
+
+// Copies the V1_01 mav0 yaml files (only those) into a temporary mav0 and lets the test edit
+// one: readEurocCalibration must then fail naming that file and field.
+std::string calibrationErrorWith(const std::string& which, const std::string& from,
+                                 const std::string& to) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / ("gvio_calib_edit_" + std::to_string(getpid()));
+  fs::remove_all(dir);
+  for (const char* s : {"cam0", "cam1", "imu0"}) {
+    fs::create_directories(dir / s);
+    fs::copy_file(fs::path(kMav0) / s / "sensor.yaml", dir / s / "sensor.yaml");
+  }
+  const fs::path edited = dir / which / "sensor.yaml";
+  std::ifstream in(edited);
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  in.close();
+  const size_t at = text.find(from);
+  if (at == std::string::npos) return "test setup: '" + from + "' not in " + edited.string();
+  text.replace(at, from.size(), to);
+  std::ofstream(edited) << text;
+  std::string error;
+  try {
+    readEurocCalibration(dir.string());
+  } catch (const std::runtime_error& e) {
+    error = e.what();
+  }
+  fs::remove_all(dir);
+  return error.rfind(edited.string(), 0) == 0 ? error.substr(edited.string().size())
+                                               : "wrong file: " + error;
+}
+
+TEST(Calibration, NonFiniteExtrinsicsZeroBaselineAndNonPositiveImuNoiseAreErrors) {
+  // The unedited copy reads (the helper itself can succeed).
+  EXPECT_EQ(calibrationErrorWith("cam0", "T_BS", "T_BS"), "wrong file: ");
+  EXPECT_EQ(calibrationErrorWith("cam0", "0.0148655429818", ".nan"),
+            ": field 'T_BS' holds a non-finite value (NaN or inf)");
+  EXPECT_EQ(calibrationErrorWith("cam1", "0.00786212447038", ".inf"),
+            ": field 'T_BS' holds a non-finite value (NaN or inf)");
+  // cam1's T_BS replaced by cam0's: zero baseline.
+  {
+    namespace fs = std::filesystem;
+    std::ifstream c0(fs::path(kMav0) / "cam0" / "sensor.yaml"), c1(fs::path(kMav0) / "cam1" / "sensor.yaml");
+    std::string t0((std::istreambuf_iterator<char>(c0)), std::istreambuf_iterator<char>());
+    std::string t1((std::istreambuf_iterator<char>(c1)), std::istreambuf_iterator<char>());
+    const auto block = [](const std::string& t) {
+      const size_t a = t.find("T_BS"), b = t.find("]", a);
+      return t.substr(a, b - a + 1);
+    };
+    EXPECT_NE(calibrationErrorWith("cam1", block(t1), block(t0))
+                  .find("stereo baseline 0.000000 m): the two cameras need distinct poses"),
+              std::string::npos);
+  }
+  for (const char* field : {"gyroscope_noise_density", "accelerometer_random_walk"}) {
+    for (const char* bad : {"0.0", "-1.6968e-04"}) {
+      const std::string key = std::string(field) + ": ";
+      // Replace the value after the field name, whatever it was.
+      namespace fs = std::filesystem;
+      std::ifstream in(fs::path(kMav0) / "imu0" / "sensor.yaml");
+      std::string t((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+      const size_t a = t.find(key) + key.size(), b = t.find_first_of(" \n", a);
+      EXPECT_EQ(calibrationErrorWith("imu0", key + t.substr(a, b - a), key + bad),
+                ": field '" + std::string(field) + "' must be a positive number, got " + bad);
+    }
+  }
+  EXPECT_EQ(calibrationErrorWith("imu0", "rate_hz: 200", "rate_hz: 0"),
+            ": field 'rate_hz' must be a positive number, got 0");
+}
+
 }  // namespace
 }  // namespace gvio

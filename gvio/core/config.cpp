@@ -4,7 +4,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
+#include <limits>
 #include <sstream>
 
 namespace gvio {
@@ -57,7 +59,33 @@ std::string nodeText(const YAML::Node& n) {
   return n.as<std::string>();
 }
 
+// An int key's range, clipped to what an int holds.
+Range intRange(Range r) {
+  r.min = std::max(r.min, double(std::numeric_limits<int>::min()));
+  r.max = std::min(r.max, double(std::numeric_limits<int>::max()));
+  return r;
+}
+
+void checkRange(double x, const Range& r, const std::string& text) {
+  if (!r.contains(x)) throw std::invalid_argument(text + " is out of range (expected " + r.text() + ")");
+}
+
+std::string fmtBound(double v) {
+  std::ostringstream o;
+  o.precision(12);
+  o << v;
+  return o.str();
+}
+
 }  // namespace
+
+std::string Range::text() const {
+  const bool lo = std::isfinite(min), hi = std::isfinite(max);
+  if (lo && hi) return std::string(min_open ? "(" : "[") + fmtBound(min) + ", " + fmtBound(max) + "]";
+  if (lo) return std::string(min_open ? "> " : ">= ") + fmtBound(min);
+  if (hi) return "<= " + fmtBound(max);
+  return "any number";
+}
 
 void ConfigSchema::addEntry(const std::string& key, Entry e) {
   if (entries_.count(key)) throw std::logic_error("config key bound twice: " + key);
@@ -76,40 +104,53 @@ void ConfigSchema::add(const std::string& key, bool* f, const std::string& doc) 
                  [f] { return std::string(*f ? "true" : "false"); }});
 }
 
-void ConfigSchema::add(const std::string& key, int* f, const std::string& doc) {
-  addEntry(key, {doc, "int",
-                 [f](const std::string& v) {
-                   const std::string t = trim(v);
-                   size_t pos = 0;
-                   long x = 0;
-                   try {
-                     x = std::stol(t, &pos);
-                   } catch (...) {
-                     pos = 0;
-                   }
-                   if (t.empty() || pos != t.size())
-                     throw std::invalid_argument("expected an integer, got '" + t + "'");
-                   *f = static_cast<int>(x);
-                 },
-                 [f] { return std::to_string(*f); }});
+void ConfigSchema::add(const std::string& key, int* f, const std::string& doc, Range range) {
+  const Range r = intRange(range);
+  Entry e{doc, "int",
+          [f, r](const std::string& v) {
+            const std::string t = trim(v);
+            size_t pos = 0;
+            long long x = 0;
+            try {
+              x = std::stoll(t, &pos);
+            } catch (const std::out_of_range&) {
+              throw std::invalid_argument(t + " is out of range (expected " + r.text() + ")");
+            } catch (...) {
+              pos = 0;
+            }
+            if (t.empty() || pos != t.size())
+              throw std::invalid_argument("expected an integer, got '" + t + "'");
+            checkRange(static_cast<double>(x), r, t);
+            *f = static_cast<int>(x);
+          },
+          [f] { return std::to_string(*f); }};
+  e.range = range.declared ? range.text() : "";
+  e.needs_range = true;
+  e.has_range = range.declared;
+  addEntry(key, std::move(e));
 }
 
-void ConfigSchema::add(const std::string& key, double* f, const std::string& doc) {
-  addEntry(key, {doc, "float",
-                 [f](const std::string& v) {
-                   const std::string t = trim(v);
-                   size_t pos = 0;
-                   double x = 0;
-                   try {
-                     x = std::stod(t, &pos);
-                   } catch (...) {
-                     pos = 0;
-                   }
-                   if (t.empty() || pos != t.size() || !std::isfinite(x))
-                     throw std::invalid_argument("expected a number, got '" + t + "'");
-                   *f = x;
-                 },
-                 [f] { return fmtDouble(*f); }});
+void ConfigSchema::add(const std::string& key, double* f, const std::string& doc, Range range) {
+  Entry e{doc, "float",
+          [f, range](const std::string& v) {
+            const std::string t = trim(v);
+            size_t pos = 0;
+            double x = 0;
+            try {
+              x = std::stod(t, &pos);
+            } catch (...) {
+              pos = 0;
+            }
+            if (t.empty() || pos != t.size() || !std::isfinite(x))
+              throw std::invalid_argument("expected a number, got '" + t + "'");
+            checkRange(x, range, t);
+            *f = x;
+          },
+          [f] { return fmtDouble(*f); }};
+  e.range = range.declared ? range.text() : "";
+  e.needs_range = true;
+  e.has_range = range.declared;
+  addEntry(key, std::move(e));
 }
 
 void ConfigSchema::add(const std::string& key, std::string* f, const std::string& doc) {
@@ -187,10 +228,15 @@ void ConfigSchema::loadYamlText(const std::string& text, const std::string& orig
 }
 
 void ConfigSchema::loadYamlFile(const std::string& path) {
+  // A folder opens as an empty stream on Linux: it would silently run on the defaults.
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec))
+    throw ConfigError(path + ": is a folder, not a config file (give a .yaml preset)");
   std::ifstream in(path);
   if (!in) throw ConfigError(path + ": cannot open config file");
   std::stringstream ss;
   ss << in.rdbuf();
+  if (in.bad()) throw ConfigError(path + ": read error");
   loadYamlText(ss.str(), path);
 }
 
@@ -208,6 +254,20 @@ std::string ConfigSchema::get(const std::string& key) const {
 }
 
 std::vector<std::string> ConfigSchema::keys() const { return order_; }
+
+std::vector<std::string> ConfigSchema::keysWithoutRange() const {
+  std::vector<std::string> out;
+  for (const auto& k : order_) {
+    const Entry& e = entries_.at(k);
+    if (e.needs_range && !e.has_range) out.push_back(k);
+  }
+  return out;
+}
+
+std::string ConfigSchema::range(const std::string& key) const {
+  auto it = entries_.find(key);
+  return it == entries_.end() ? "" : it->second.range;
+}
 
 std::map<std::string, std::string> ConfigSchema::values() const {
   std::map<std::string, std::string> m;
@@ -235,7 +295,9 @@ std::string ConfigSchema::toYaml() const {
     std::string v = e.print();
     if (e.type == "string" || e.type == "choice") v = "\"" + v + "\"";
     o << std::string(2 * (parts.size() - 1), ' ') << parts.back() << ": " << v << "  # "
-      << e.doc << "\n";
+      << e.doc;
+    if (!e.range.empty() && e.range != "any number") o << "; range " << e.range;
+    o << "\n";
   }
   return o.str();
 }

@@ -94,3 +94,86 @@ TEST(Config, PrintedYamlRoundTrips) {
 
 }  // namespace
 }  // namespace gvio
+
+namespace gvio {
+namespace {
+
+std::string errorOf(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(ConfigRange, ValuesOutsideTheDeclaredRangeAreErrorsNamingKeyValueAndRange) {
+  int cell = 35, win = 9;
+  double ratio = 0.9, eps = 0.005;
+  ConfigSchema c;
+  c.add("detector.cell_px", &cell, "cell", Range::between(4, 4096));
+  c.add("klt.win_px", &win, "window", Range::between(3, 101));
+  c.add("ratio", &ratio, "ratio", Range::between(0, 1));
+  c.add("eps_geo", &eps, "threshold", Range::above(0));
+  EXPECT_EQ(errorOf([&] { c.applyOverride("detector.cell_px=0"); }),
+            "--set: bad value for 'detector.cell_px': 0 is out of range (expected [4, 4096])");
+  EXPECT_EQ(errorOf([&] { c.applyOverride("klt.win_px=-3"); }),
+            "--set: bad value for 'klt.win_px': -3 is out of range (expected [3, 101])");
+  // Too large for an int (and for a long on some platforms): still a range error, no wrap.
+  EXPECT_EQ(errorOf([&] { c.applyOverride("klt.win_px=99999999999"); }),
+            "--set: bad value for 'klt.win_px': 99999999999 is out of range (expected [3, 101])");
+  EXPECT_EQ(errorOf([&] { c.applyOverride("klt.win_px=999999999999999999999999"); }),
+            "--set: bad value for 'klt.win_px': 999999999999999999999999 is out of range "
+            "(expected [3, 101])");
+  EXPECT_EQ(errorOf([&] { c.applyOverride("ratio=5"); }),
+            "--set: bad value for 'ratio': 5 is out of range (expected [0, 1])");
+  EXPECT_EQ(errorOf([&] { c.applyOverride("eps_geo=0"); }),
+            "--set: bad value for 'eps_geo': 0 is out of range (expected > 0)");
+  EXPECT_EQ(errorOf([&] { c.loadYamlText("klt:\n  win_px: 100000\n", "p.yaml"); }),
+            "p.yaml: bad value for 'klt.win_px': 100000 is out of range (expected [3, 101])");
+  // Nothing was changed by the rejected values; the bounds themselves are accepted.
+  EXPECT_EQ(cell, 35);
+  EXPECT_EQ(win, 9);
+  c.applyOverride("klt.win_px=3");
+  c.applyOverride("detector.cell_px=4096");
+  c.applyOverride("ratio=1");
+  c.applyOverride("eps_geo=1e-9");
+  EXPECT_EQ(win, 3);
+  EXPECT_EQ(cell, 4096);
+  EXPECT_DOUBLE_EQ(ratio, 1.0);
+  EXPECT_DOUBLE_EQ(eps, 1e-9);
+}
+
+TEST(ConfigRange, TextRangeListingAndYamlComment) {
+  EXPECT_EQ(Range::between(3, 101).text(), "[3, 101]");
+  EXPECT_EQ(Range::atLeast(0).text(), ">= 0");
+  EXPECT_EQ(Range::above(0).text(), "> 0");
+  EXPECT_EQ(Range::above(0, 1).text(), "(0, 1]");
+  EXPECT_FALSE(Range::above(0).contains(0.0));
+  EXPECT_TRUE(Range::atLeast(0).contains(0.0));
+  int a = 1, b = 2;
+  double x = 0.5;
+  ConfigSchema c;
+  c.add("a", &a, "ranged", Range::atLeast(1));
+  c.add("b", &b, "no range");
+  c.add("x", &x, "any", Range::any());
+  EXPECT_EQ(c.keysWithoutRange(), std::vector<std::string>{"b"});
+  EXPECT_EQ(c.range("a"), ">= 1");
+  EXPECT_NE(c.toYaml().find("a: 1  # ranged; range >= 1\n"), std::string::npos);
+  // An int without a declared range still refuses what an int cannot hold.
+  EXPECT_NE(errorOf([&] { c.applyOverride("b=4000000000"); }).find("out of range"),
+            std::string::npos);
+  // The printed YAML (with the range comments) reads back.
+  c.loadYamlText(c.toYaml(), "round trip");
+}
+
+TEST(ConfigRange, FolderGivenAsConfigFileIsAnError) {
+  ConfigSchema c;
+  const std::string dir = ::testing::TempDir();
+  const std::string e = errorOf([&] { c.loadYamlFile(dir); });
+  EXPECT_NE(e.find("is a folder, not a config file"), std::string::npos) << e;
+  EXPECT_EQ(e.rfind(dir, 0), 0u) << e;
+}
+
+}  // namespace
+}  // namespace gvio

@@ -122,6 +122,31 @@ TEST(Ate, TooFewMatchesIsAnError) {
   EXPECT_EQ(evaluateAte(gt, est).matched, 3u);
 }
 
+// A near-static estimate (millimetre jitter around a point, uncorrelated with the 6 m loop):
+// the best sim3 fit explains ~0.1% of the ground truth's variance (sample correlation ~1/sqrt(n));
+// sim3 would shrink it to scale ~0 and report an ATE of the ground truth's own spread; that is
+// an error naming the degenerate alignment, while se3 still evaluates it.
+TEST(Ate, DegenerateSim3AlignmentIsAnError) {
+  const auto gt = loop(1000);
+  std::vector<StampedPose> est = gt;
+  std::mt19937 rng(3);
+  std::normal_distribution<double> jitter(0.0, 1e-3);
+  for (auto& p : est) p.T_w_b = SE3(p.T_w_b.so3(), Vec3(jitter(rng), jitter(rng), jitter(rng)));
+  EvalOptions sim3;
+  sim3.align = Alignment::kSim3;
+  const std::string msg = errorOf([&] { evaluateAte(gt, est, sim3); });
+  EXPECT_EQ(msg.rfind("alignment failed: umeyamaAlignment: degenerate sim3 alignment: scale ", 0), 0u)
+      << msg;
+  EXPECT_NE(msg.find("does not follow the target's motion"), std::string::npos) << msg;
+  EXPECT_GT(evaluateAte(gt, est).trans_m.rmse, 1.0);  // se3: the estimate is simply wrong
+  // A genuinely scaled estimate (x0.01) is not degenerate: sim3 recovers scale 100.
+  std::vector<StampedPose> small = gt;
+  for (auto& p : small) p.T_w_b = SE3(p.T_w_b.so3(), 0.01 * p.T_w_b.translation());
+  const AteResult r = evaluateAte(gt, small, sim3);
+  EXPECT_NEAR(r.T_gt_est.scale, 100.0, 1e-6);
+  EXPECT_LT(r.trans_m.rmse, 1e-9);
+}
+
 // The independent check against evo (numbers from the fixture's README):
 // evo_ape tum fr2_desk_groundtruth.txt fr2_desk_ORB.txt --align
 TEST(Ate, AgreesWithEvoOnTumFr2Desk) {

@@ -1,5 +1,7 @@
 #include "gvio/eval/eval_json.hpp"
 
+#include "gvio/core/atomic_file.hpp"
+
 #include <cstdio>
 #include <fstream>
 #include <stdexcept>
@@ -69,17 +71,7 @@ nlohmann::json evalToJson(const AteResult& r) {
 void writeEvalJson(const std::string& path, const AteResult& r, const nlohmann::json& extra) {
   nlohmann::json j = evalToJson(r);
   if (extra.is_object()) j.update(extra);
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp);
-    if (!out) throw std::runtime_error(path + ": cannot open for writing");
-    out << j.dump(2) << "\n";
-    if (!out) throw std::runtime_error(path + ": write failed");
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    std::remove(tmp.c_str());
-    throw std::runtime_error(path + ": write failed");
-  }
+  writeFileAtomic(path, j.dump(2) + "\n");
 }
 
 }  // namespace gvio

@@ -1,5 +1,7 @@
 #include "gvio/eval/svg_plot.hpp"
 
+#include "gvio/core/atomic_file.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -213,10 +215,7 @@ void writeTrajectorySvg(const std::string& path, const std::vector<StampedPose>&
   s << "<text x=\"" << err.x0 + 10 << "\" y=\"" << err.y0 + 56 << "\">" << st.count
     << " poses, max " << num(st.max, 4) << " m</text>\n</svg>\n";
 
-  std::ofstream out(path);
-  if (!out) throw std::runtime_error(path + ": cannot open for writing");
-  out << s.str();
-  if (!out) throw std::runtime_error(path + ": write failed");
+  writeFileAtomic(path, s.str());
 }
 
 void writeTrajectorySvg(const std::string& path, const AteResult& r, const std::string& title) {

@@ -1,6 +1,8 @@
 #include "gvio/eval/umeyama.hpp"
 
 #include <Eigen/SVD>
+#include <cmath>
+#include <cstdio>
 #include <stdexcept>
 #include <string>
 
@@ -38,6 +40,20 @@ Sim3Transform umeyamaAlignment(const Eigen::Matrix3Xd& src, const Eigen::Matrix3
     if (var_src <= 1e-300)
       throw std::invalid_argument("umeyamaAlignment: source points have no spread");
     T.scale = svd.singularValues().dot(s) / var_src;  // eq. (42)
+    // A scale that shrinks the source to (nearly) a point "fits" any target by its mean (the
+    // aligned source explains under 1% of the target's variance, (0.1)^2): the
+    // source does not follow the target's motion (e.g. a near-static estimate against a
+    // moving ground truth gives scale ~0 and a meaningless ATE). Refuse it.
+    const double spread_src = std::sqrt(var_src), spread_dst = std::sqrt(xd.squaredNorm() / n);
+    if (!(T.scale * spread_src > 0.1 * spread_dst)) {
+      char buf[400];
+      std::snprintf(buf, sizeof(buf),
+                    "umeyamaAlignment: degenerate sim3 alignment: scale %.3g maps the source's "
+                    "%.3g m spread onto %.3g m against the target's %.3g m (the source does not "
+                    "follow the target's motion)",
+                    T.scale, spread_src, T.scale * spread_src, spread_dst);
+      throw std::invalid_argument(buf);
+    }
   }
   T.t = mu_dst - T.scale * T.R * mu_src;  // eq. (41)
   return T;

@@ -18,6 +18,12 @@ struct ImuSample {
   Vec3 accel = Vec3::Zero();  // m/s^2 specific force, IMU frame
 };
 
+// False for IMU values no sensor produces (|w| > 1000 rad/s, |a| > 10000 m/s^2): readers
+// skip such samples with a warning, like NaN ones.
+inline bool imuPlausible(const Vec3& gyro, const Vec3& accel) {
+  return gyro.allFinite() && accel.allFinite() && gyro.norm() <= 1e3 && accel.norm() <= 1e4;
+}
+
 struct StereoFrame {
   TimeNs t = 0;
   int index = 0;   // 0-based position among the dataset's stereo frames

@@ -103,13 +103,19 @@ std::vector<CatalogEntry> resolveDatasets(const std::vector<std::string>& specs,
       add(e, false);
       continue;
     }
-    if (fs::exists(spec)) {
-      CatalogEntry e{"", spec, fs::path(spec).filename().string(), spec};
-      if (e.label.empty()) e.label = fs::path(spec).parent_path().filename().string();
+    // A path as given, else any name under --root (ROOT/a for `--datasets a`).
+    std::string path;
+    if (fs::exists(spec)) path = spec;
+    else if (!root.empty() && fs::exists(fs::path(root) / spec)) path = (fs::path(root) / spec).string();
+    if (!path.empty()) {
+      CatalogEntry e{"", spec, fs::path(path).filename().string(), path};
+      if (e.label.empty()) e.label = fs::path(path).parent_path().filename().string();
       out.push_back(e);
       continue;
     }
-    throw std::runtime_error("--datasets: '" + spec + "' is neither a path nor a known sequence; "
+    throw std::runtime_error("--datasets: '" + spec + "' is neither a path" +
+                             (root.empty() ? "" : " (as given or under --root " + root + ")") +
+                             " nor a known sequence; "
                              "groups: euroc, viode, 4seasons, tumvi, paper; names like MH_01_easy (MH01), "
                              "city_day/0_none (cd-n), oldtown_2020-10-08_11-53-41 (ot1), room1");
   }

@@ -16,17 +16,22 @@ void bindDatasetConfig(ConfigSchema& s, DatasetConfig* c, const std::string& pre
   s.add(p + "gt_topic", &c->gt_topic,
         "ROS bag: ground-truth topic (nav_msgs/Odometry, PoseStamped or TransformStamped; \"\": none)");
   s.add(p + "stereo_tolerance_s", &c->stereo_tolerance_s,
-        "left and right stamps within this are one stereo pair (s)");
+        "left and right stamps within this are one stereo pair (s)",
+        Range::between(0, 10));
   s.addChoice(p + "fourseasons_images", &c->fourseasons_images, {"undistorted", "distorted"},
               "4Seasons: rectified pinhole images or the raw fisheye ones");
   s.add(p + "imu_gyro_noise_density", &c->imu_gyro_noise_density,
-        "gyro noise density (rad/s/sqrt(Hz)); 0: the dataset's calibration");
+        "gyro noise density (rad/s/sqrt(Hz)); 0: the dataset's calibration",
+        Range::atLeast(0));
   s.add(p + "imu_gyro_random_walk", &c->imu_gyro_random_walk,
-        "gyro random walk (rad/s^2/sqrt(Hz)); 0: the dataset's calibration");
+        "gyro random walk (rad/s^2/sqrt(Hz)); 0: the dataset's calibration",
+        Range::atLeast(0));
   s.add(p + "imu_accel_noise_density", &c->imu_accel_noise_density,
-        "accel noise density (m/s^2/sqrt(Hz)); 0: the dataset's calibration");
+        "accel noise density (m/s^2/sqrt(Hz)); 0: the dataset's calibration",
+        Range::atLeast(0));
   s.add(p + "imu_accel_random_walk", &c->imu_accel_random_walk,
-        "accel random walk (m/s^3/sqrt(Hz)); 0: the dataset's calibration");
+        "accel random walk (m/s^3/sqrt(Hz)); 0: the dataset's calibration",
+        Range::atLeast(0));
 }
 
 void applyImuNoise(const DatasetConfig& c, ImuCalibration* imu) {

@@ -361,6 +361,16 @@ TEST(DatasetCatalog, PaperTableOrderAndLookupUnderARoot) {
   const auto plain = resolveDatasets({kShared + "/fixtures/euroc/V1_01_static95"}, "", nullptr);
   ASSERT_EQ(plain.size(), 1u);
   EXPECT_EQ(plain[0].label, "V1_01_static95");
+  // Any name under --root resolves (ROOT/a, ROOT/b), not only the catalog's names.
+  fs::create_directories(root / "my_seq_a");
+  fs::create_directories(root / "b");
+  const auto under = resolveDatasets({"my_seq_a", "b"}, root.string(), nullptr);
+  ASSERT_EQ(under.size(), 2u);
+  EXPECT_EQ(under[0].path, (root / "my_seq_a").string());
+  EXPECT_EQ(under[0].label, "my_seq_a");
+  EXPECT_EQ(under[1].path, (root / "b").string());
+  EXPECT_TRUE(has(errorOf([&] { resolveDatasets({"nope"}, root.string(), nullptr); }),
+                  "(as given or under --root " + root.string() + ")"));
   fs::remove_all(root);
 }
 

@@ -196,6 +196,14 @@ void EurocReader::readImuCsv() {
       warn("imu0/data.csv: samples with NaN/inf values, skipped", example);
       continue;
     }
+    // Beyond any MEMS range (1e3 rad/s, 1e4 m/s^2 ~ 1000 g): a corrupt or mis-scaled row,
+    // treated like a dropout.
+    if (!imuPlausible(Vec3(v[0], v[1], v[2]), Vec3(v[3], v[4], v[5]))) {
+      warn("imu0/data.csv: samples with implausible values (|w| > 1000 rad/s or |a| > 10000 "
+           "m/s^2), skipped",
+           example);
+      continue;
+    }
     if (!imu_.empty() && s.t <= imu_.back().t) {
       warn("imu0/data.csv: samples with a duplicate or decreasing timestamp, skipped",
            example + ", " + f[0] + " after " + std::to_string(imu_.back().t));

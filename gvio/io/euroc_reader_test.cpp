@@ -330,6 +330,21 @@ TEST(EurocReaderBroken, NanImuSampleIsSkipped) {
   }
 }
 
+TEST(EurocReaderBroken, ImplausibleImuSampleIsSkippedWithAWarning) {
+  MiniDataset ds(3);
+  const size_t n_imu = ds.imu_rows.size();
+  for (int row : {5, 9}) {
+    const std::string t = ds.imu_rows[row].substr(0, ds.imu_rows[row].find(','));
+    ds.imu_rows[row] = t + (row == 5 ? ",1e300,0.02,0.03,9.8,0.1,-0.2" : ",0.01,0.02,0.03,9.8,2e4,-0.2");
+  }
+  ds.write();
+  EurocReader r(ds.root.string());
+  EXPECT_EQ(r.numImuSamples(), n_imu - 2);
+  size_t n = 0;
+  EXPECT_TRUE(contains(r.warnings(), "imu0/data.csv: samples with implausible values", &n));
+  EXPECT_EQ(n, 2u);
+}
+
 TEST(EurocReaderBroken, NonNumericImuFieldStopsWithFileAndLine) {
   MiniDataset ds(3);
   const std::string t = ds.imu_rows[6].substr(0, ds.imu_rows[6].find(','));

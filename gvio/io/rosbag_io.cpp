@@ -14,6 +14,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cstring>
 #include <deque>
 #include <functional>
 #include <filesystem>
@@ -131,6 +132,54 @@ cv::Mat decodeImage(const sensor_msgs::Image& m, std::string* why, bool* unsuppo
   return toGray8(img);  // copies: never a view of the message buffer
 }
 
+// Checks a serialized sensor_msgs/Image or CompressedImage record before it is deserialized:
+// ROS's deserializer sizes the data vector from the record's own length field, so a corrupt
+// field claiming 0x7fffffff bytes would allocate 2 GB before failing. Returns "" when every
+// string and array length fits inside the record (and, for Image, data covers step * height).
+std::string imageRecordProblem(const rosbag::MessageInstance& m, bool compressed) {
+  std::vector<uint8_t> raw(m.size());
+  try {
+    ros::serialization::OStream out(raw.data(), static_cast<uint32_t>(raw.size()));
+    m.write(out);
+  } catch (const std::exception& e) {
+    return std::string("unreadable record (") + e.what() + ")";
+  }
+  size_t pos = 0;
+  bool ok = true;
+  const auto u32 = [&]() -> uint64_t {
+    if (pos + 4 > raw.size()) return ok = false, 0;
+    uint32_t v;
+    std::memcpy(&v, raw.data() + pos, 4);
+    pos += 4;
+    return v;
+  };
+  const auto skip = [&](uint64_t n) {
+    if (n > raw.size() - std::min(pos, raw.size())) return ok = false, void();
+    pos += n;
+  };
+  u32(), u32(), u32();  // header: seq, stamp
+  skip(u32());          // frame_id
+  uint64_t height = 0, step = 0;
+  if (!compressed) {
+    height = u32();
+    u32();       // width
+    skip(u32());  // encoding
+    skip(1);      // is_bigendian
+    step = u32();
+  } else {
+    skip(u32());  // format
+  }
+  const uint64_t data = u32();
+  if (!ok) return "record of " + std::to_string(raw.size()) + " bytes ends inside its header";
+  if (data > raw.size() - pos)
+    return "data claims " + std::to_string(data) + " bytes but the record holds " +
+           std::to_string(raw.size() - pos);
+  if (!compressed && data < step * height)
+    return "data holds " + std::to_string(data) + " bytes, less than step x height = " +
+           std::to_string(step) + " x " + std::to_string(height);
+  return "";
+}
+
 cv::Mat decodeCompressed(const sensor_msgs::CompressedImage& m, std::string* why) {
   const cv::Mat buf(1, static_cast<int>(m.data.size()), CV_8UC1, const_cast<uint8_t*>(m.data.data()));
   cv::Mat raw;
@@ -174,6 +223,11 @@ std::vector<ImuSample> imuOfTopic(rosbag::Bag& bag, const std::string& topic, co
     s.accel = Vec3(msg->linear_acceleration.x, msg->linear_acceleration.y, msg->linear_acceleration.z);
     if (!s.gyro.allFinite() || !s.accel.allFinite()) {
       warn(topic + ": samples with NaN/inf values, skipped", std::to_string(s.t));
+      continue;
+    }
+    if (!imuPlausible(s.gyro, s.accel)) {
+      warn(topic + ": samples with implausible values (|w| > 1000 rad/s or |a| > 10000 m/s^2), skipped",
+           std::to_string(s.t));
       continue;
     }
     imu.push_back(s);
@@ -300,6 +354,8 @@ std::vector<BagImage> readBagImages(const std::string& path, const std::string& 
       BagImage b;
       std::string why;
       bool unsupported = false;
+      why = imageRecordProblem(m, type != kImage);
+      if (!why.empty()) throw std::runtime_error(path + ": " + topic + ": " + why);
       if (type == kImage) {
         auto msg = m.instantiate<sensor_msgs::Image>();
         if (!msg) continue;
@@ -395,7 +451,10 @@ struct RosbagReader::Impl {
     bool unsupported = false;
     cv::Mat img;
     TimeNs t = 0;
-    if (type == kImage) {
+    why = imageRecordProblem(m, type != kImage);
+    if (!why.empty()) {
+      // Nothing is deserialized (or allocated) from a record whose lengths do not fit.
+    } else if (type == kImage) {
       auto msg = m.instantiate<sensor_msgs::Image>();
       if (msg) {
         t = toNs(msg->header.stamp);

@@ -406,5 +406,41 @@ TEST(Rosbag, CorruptedChunksFailCleanlyOrAreSkipped) {
   fs::remove_all(dir);
 }
 
+// An image record whose data length field claims 0x7fffffff bytes (a corrupt bag): found
+// from the record's own size before anything is deserialized (no 2 GB allocation), skipped
+// with a warning naming the topic by the reader, an error naming the bag for readBagImages.
+TEST(Rosbag, ImageRecordClaimingMoreDataThanItHoldsIsRejectedBeforeAllocating) {
+  REQUIRE_ROSBAG();
+  const fs::path dir = tempDir("claim");
+  MemoryDataset src(4);
+  RosbagWriteOptions w;
+  w.image_encoding = "mono8";
+  const std::string full = (dir / "full.bag").string();
+  writeRosbag(full, src, src.truth, w);
+  std::ifstream in(full, std::ios::binary);
+  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  // mono8, is_bigendian 0, step 64, data length 64 * 48: the first image record's tail.
+  std::string pattern = std::string("mono8") + '\0';
+  for (uint32_t v : {64u, 64u * 48u}) pattern.append(reinterpret_cast<const char*>(&v), 4);
+  const size_t at = bytes.find(pattern);
+  ASSERT_NE(at, std::string::npos);
+  const uint32_t huge = 0x7fffffffu;
+  bytes.replace(at + pattern.size() - 4, 4, reinterpret_cast<const char*>(&huge), 4);
+  const std::string bad = (dir / "claims.bag").string();
+  std::ofstream(bad, std::ios::binary).write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+  RosbagReader r(bad, smallRig(64, 48));
+  DatasetEvent e;
+  int frames = 0;
+  while (r.next(&e)) frames += e.type == DatasetEvent::Type::kFrame;
+  EXPECT_EQ(frames, 3);  // the damaged pair is skipped
+  std::string all;
+  for (const auto& x : r.warnings()) all += x + "\n";
+  EXPECT_TRUE(has(all, "/cam0/image_raw: undecodable images, skipped")) << all;
+  EXPECT_TRUE(has(all, "data claims 2147483647 bytes but the record holds 3072")) << all;
+  const std::string err = errorOf([&] { readBagImages(bad, "/cam0/image_raw"); });
+  EXPECT_TRUE(has(err, bad + ": /cam0/image_raw: data claims 2147483647 bytes")) << err;
+  fs::remove_all(dir);
+}
+
 }  // namespace
 }  // namespace gvio

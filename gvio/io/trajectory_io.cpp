@@ -5,6 +5,7 @@
 #include <fstream>
 #include <stdexcept>
 
+#include "gvio/core/atomic_file.hpp"
 #include "gvio/io/text_util.hpp"
 
 namespace gvio {
@@ -41,36 +42,6 @@ Quat checkedQuat(double w, double x, double y, double z, const std::string& path
   q.normalize();
   return q;
 }
-
-// Writes to `path.tmp` and renames, so an interrupted write never leaves a file that looks
-// complete.
-class AtomicFile {
- public:
-  explicit AtomicFile(const std::string& path) : path_(path), tmp_(path + ".tmp") {
-    f_ = std::fopen(tmp_.c_str(), "w");
-    if (!f_) throw std::runtime_error(path + ": cannot open for writing");
-  }
-  ~AtomicFile() {
-    if (f_) {
-      std::fclose(f_);
-      std::remove(tmp_.c_str());
-    }
-  }
-  FILE* get() { return f_; }
-  void commit() {
-    const bool ok = std::ferror(f_) == 0;
-    std::fclose(f_);
-    f_ = nullptr;
-    if (!ok || std::rename(tmp_.c_str(), path_.c_str()) != 0) {
-      std::remove(tmp_.c_str());
-      throw std::runtime_error(path_ + ": write failed");
-    }
-  }
-
- private:
-  std::string path_, tmp_;
-  FILE* f_ = nullptr;
-};
 
 }  // namespace
 

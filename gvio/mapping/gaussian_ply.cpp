@@ -1,5 +1,7 @@
 #include "gvio/mapping/gaussian_ply.hpp"
 
+#include "gvio/core/atomic_file.hpp"
+
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -44,15 +46,15 @@ int typeSize(const std::string& t) {
 void writeGaussianPly(const std::string& path, const std::vector<Gaussian>& gaussians) {
   if (!hostIsLittleEndian()) throw std::runtime_error(path + ": big-endian hosts not supported");
   const std::vector<std::string> names = propertyNames();
-  const std::string tmp = path + ".tmp";
   {
-    std::ofstream out(tmp, std::ios::binary);
-    if (!out) throw std::runtime_error(path + ": cannot open for writing");
+    AtomicFile file(path);
+    std::ostringstream out;
     out << "ply\nformat binary_little_endian 1.0\n";
     out << "comment gvio uncertainty-aware Gaussian map (3DGS layout)\n";
     out << "element vertex " << gaussians.size() << "\n";
     for (const std::string& n : names) out << "property float " << n << "\n";
     out << "end_header\n";
+    file.write(out.str());
     std::vector<float> row(names.size(), 0.f);
     for (const Gaussian& g : gaussians) {
       std::fill(row.begin(), row.end(), 0.f);
@@ -66,13 +68,10 @@ void writeGaussianPly(const std::string& path, const std::vector<Gaussian>& gaus
       row[k++] = static_cast<float>(q.x());
       row[k++] = static_cast<float>(q.y());
       row[k++] = static_cast<float>(q.z());
-      out.write(reinterpret_cast<const char*>(row.data()), row.size() * sizeof(float));
+      file.write(std::string(reinterpret_cast<const char*>(row.data()), row.size() * sizeof(float)));
     }
-    if (!out) throw std::runtime_error(path + ": write failed");
+    file.commit();
   }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) throw std::runtime_error(path + ": cannot rename from " + tmp + ": " + ec.message());
 }
 
 std::vector<Gaussian> readGaussianPly(const std::string& path) {
@@ -130,6 +129,16 @@ std::vector<Gaussian> readGaussianPly(const std::string& path) {
     if (it->second.type != "float" && it->second.type != "float32")
       throw std::runtime_error(path + ": vertex property '" + std::string(n) + "' is not float");
   }
+  // The header's count is checked against the bytes that follow it before anything is
+  // allocated: a header promising 1e9 vertices must not become a bad_alloc.
+  const std::streampos data_start = in.tellg();
+  in.seekg(0, std::ios::end);
+  const std::streamoff available = in.tellg() - data_start;
+  in.seekg(data_start);
+  if (stride == 0 || count > static_cast<size_t>(available) / stride)
+    throw std::runtime_error(path + ": truncated: the header promises " + std::to_string(count) +
+                             " vertices of " + std::to_string(stride) + " bytes, but only " +
+                             std::to_string(available) + " bytes follow the header");
   std::vector<char> buf(stride);
   auto get = [&](const char* n) {
     float v;

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <fstream>
+
 #include <cstdio>
 #include <filesystem>
 
@@ -138,6 +140,25 @@ TEST(GaussianPly, RejectsBadFilesByName) {
   writeGaussianPly(path, someGaussians());
   std::filesystem::resize_file(path, std::filesystem::file_size(path) - 10);
   EXPECT_THROW(readGaussianPly(path), std::runtime_error);
+  // A header promising 1e9 vertices: a clear error before any allocation (no bad_alloc).
+  {
+    writeGaussianPly(path, someGaussians());
+    std::ifstream in(path, std::ios::binary);
+    std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    in.close();
+    const std::string from = "element vertex " + std::to_string(someGaussians().size()) + "\n";
+    ASSERT_NE(bytes.find(from), std::string::npos);
+    bytes.replace(bytes.find(from), from.size(), "element vertex 1000000000\n");
+    std::ofstream(path, std::ios::binary) << bytes;
+    try {
+      readGaussianPly(path);
+      FAIL() << "expected an error";
+    } catch (const std::runtime_error& e) {
+      const std::string m = e.what();
+      EXPECT_EQ(m.rfind(path + ": truncated: the header promises 1000000000 vertices of ", 0), 0u)
+          << m;
+    }
+  }
   std::filesystem::remove(path);
   EXPECT_THROW(readGaussianPly(path), std::runtime_error);
 }

@@ -19,6 +19,45 @@ double pathLength(const std::vector<StampedPose>& poses) {
   return len;
 }
 
+// Data that cannot give poses: IMU outside the images' time span, or starting late, and the
+// fraction of frames without a pose. Not "diverged" (nothing is wrong with the estimate).
+void coverageReasons(const HealthInputs& in, RunHealth* h) {
+  if (in.frames_processed == 0) return;
+  std::vector<std::string> why;
+  const auto sec = [](TimeNs t) { return nsToSec(t); };
+  if (in.imu_samples == 0) {
+    why.push_back("no IMU samples reached the estimator");
+  } else if (in.imu_last_t < in.frame_first_t || in.imu_first_t > in.frame_last_t) {
+    char buf[200];
+    std::snprintf(buf, sizeof(buf),
+                  "IMU stamps [%.6f, %.6f] s never overlap the image stamps [%.6f, %.6f] s "
+                  "(wrong units or clock?)",
+                  sec(in.imu_first_t), sec(in.imu_last_t), sec(in.frame_first_t),
+                  sec(in.frame_last_t));
+    why.push_back(buf);
+  } else if (in.imu_first_t > in.frame_first_t + secToNs(1.0)) {
+    why.push_back(fmt("IMU starts %.2f s after the first image (frames before it get no pose)",
+                      sec(in.imu_first_t - in.frame_first_t), 0.0));
+  }
+  const double ratio = double(in.frames_with_pose) / double(in.frames_processed);
+  if (in.frames_with_pose == 0) {
+    why.push_back("no frame got a pose (" + std::to_string(in.frames_processed) +
+                  " processed; the estimator never initialized)");
+  } else if (ratio < in.min_pose_ratio) {
+    why.push_back(fmt("poses for only %.0f%% of the processed frames (below %.0f%%)", 100.0 * ratio,
+                      100.0 * in.min_pose_ratio) +
+                  " (" + std::to_string(in.frames_with_pose) + " of " +
+                  std::to_string(in.frames_processed) + ")");
+  }
+  if (why.empty()) return;
+  h->reasons.insert(h->reasons.end(), why.begin(), why.end());
+  if (in.frames_with_pose == 0) {
+    h->status = "no_poses";
+  } else if (h->status == "ok") {
+    h->status = "warning";
+  }
+}
+
 }  // namespace
 
 RunHealth assessHealth(const std::vector<StampedPose>& trajectory, const HealthInputs& backend,
@@ -69,6 +108,7 @@ RunHealth assessHealth(const std::vector<StampedPose>& trajectory, const HealthI
     h.status = "warning";
     h.reasons.push_back(std::to_string(backend.failures) + " restart(s): stitched trajectory");
   }
+  coverageReasons(backend, &h);
   if (ate && ate->matched > 1) {
     h.has_ground_truth = true;
     h.ate_rmse_m = ate->trans_m.rmse;

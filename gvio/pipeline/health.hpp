@@ -10,7 +10,11 @@
 //   * at least max_static_violations frames passed the back-end's zero-velocity test (quiet
 //     IMU, still image) while the estimate moved faster than backend.zupt.max_static_speed:
 //     the sensors say "standing", the estimate says "moving" (drift).
-// Warning: restarts for tracking loss or sensor gaps (the trajectory is stitched).
+// Warning: restarts for tracking loss or sensor gaps (the trajectory is stitched); poses for
+// fewer than min_pose_ratio of the processed frames; IMU samples that never overlap the
+// frames or start more than a second after the first one.
+// no_poses: frames were processed but none got a pose (the reasons say why when the IMU
+// explains it).
 #include <string>
 #include <vector>
 
@@ -34,10 +38,17 @@ struct HealthInputs {
   long outliers_dropped = 0;
   int failures = 0;
   std::vector<std::string> failure_reasons;
+  // Coverage, from the runner: frames with a pose among the processed ones, and where the IMU
+  // and the frames lie in time (ns; -1: none seen). Zero frames_processed: not checked.
+  size_t frames_processed = 0;
+  size_t frames_with_pose = 0;
+  double min_pose_ratio = 0.0;  // pipeline.success_min_ratio
+  long imu_samples = 0;
+  TimeNs imu_first_t = -1, imu_last_t = -1, frame_first_t = -1, frame_last_t = -1;
 };
 
 struct RunHealth {
-  std::string status = "ok";  // "ok" | "warning" | "diverged"
+  std::string status = "ok";  // "ok" | "warning" | "diverged" | "no_poses"
   bool diverged = false;
   std::vector<std::string> reasons;
   double max_speed_mps = 0.0;

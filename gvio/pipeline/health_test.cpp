@@ -75,5 +75,48 @@ TEST(Health, RestartForTrackingLossIsAWarningAndGroundTruthIsReportedBeside) {
   EXPECT_FALSE(h.ground_truth_ok);  // > 5% of the path
 }
 
+// Coverage: what the runner saw of the IMU and the frames (ns).
+HealthInputs coverage(size_t processed, size_t with_pose, TimeNs imu0, TimeNs imu1) {
+  HealthInputs in;
+  in.frames_processed = processed;
+  in.frames_with_pose = with_pose;
+  in.min_pose_ratio = 0.9;
+  in.imu_samples = imu1 >= imu0 ? 100 : 0;
+  in.imu_first_t = imu0;
+  in.imu_last_t = imu1;
+  in.frame_first_t = secToNs(100.0);
+  in.frame_last_t = secToNs(104.0);  // 81 frames at 20 Hz
+  return in;
+}
+
+TEST(Health, ImuOutsideTheImagesOrLateAndMissingPosesAreNotOk) {
+  // IMU in microseconds: 1000x smaller stamps, never overlapping; no pose at all.
+  RunHealth h = assessHealth({}, coverage(81, 0, secToNs(0.1), secToNs(0.104)), HealthConfig{});
+  EXPECT_EQ(h.status, "no_poses");
+  ASSERT_EQ(h.reasons.size(), 2u);
+  EXPECT_EQ(h.reasons[0],
+            "IMU stamps [0.100000, 0.104000] s never overlap the image stamps [100.000000, "
+            "104.000000] s (wrong units or clock?)");
+  EXPECT_EQ(h.reasons[1], "no frame got a pose (81 processed; the estimator never initialized)");
+  // No IMU at all.
+  h = assessHealth({}, coverage(81, 0, 0, -1), HealthConfig{});
+  EXPECT_EQ(h.reasons[0], "no IMU samples reached the estimator");
+  // IMU starting 3.5 s late: 11 of 81 frames with a pose.
+  h = assessHealth(straightLine(11), coverage(81, 11, secToNs(103.5), secToNs(104.0)), HealthConfig{});
+  EXPECT_EQ(h.status, "warning");
+  ASSERT_EQ(h.reasons.size(), 2u);
+  EXPECT_EQ(h.reasons[0], "IMU starts 3.50 s after the first image (frames before it get no pose)");
+  EXPECT_EQ(h.reasons[1], "poses for only 14% of the processed frames (below 90%) (11 of 81)");
+  // Full coverage stays ok; a partial run is judged on the frames it processed.
+  h = assessHealth(straightLine(78), coverage(81, 78, secToNs(99.9), secToNs(104.0)), HealthConfig{});
+  EXPECT_EQ(h.status, "ok");
+  EXPECT_TRUE(h.reasons.empty());
+  // Divergence keeps its verdict; the coverage reason is added.
+  auto jump = straightLine(11);
+  for (size_t k = 5; k < jump.size(); ++k) jump[k].T_w_b.translation().y() += 2.0;
+  h = assessHealth(jump, coverage(81, 11, secToNs(103.5), secToNs(104.0)), HealthConfig{});
+  EXPECT_EQ(h.status, "diverged");
+}
+
 }  // namespace
 }  // namespace gvio

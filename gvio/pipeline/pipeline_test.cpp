@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -87,50 +88,61 @@ TEST(Pipeline, CleanRoomSequenceIsAccurate) {
   EXPECT_LT(r.init_time_s, 1.0);
 }
 
-TEST(Pipeline, SequentialAndThreadedAgree) {
+// Bit-identical: every stamp and every double of every pose.
+bool sameBits(const std::vector<StampedPose>& a, const std::vector<StampedPose>& b) {
+  if (a.size() != b.size()) return false;
+  for (size_t i = 0; i < a.size(); ++i) {
+    const SE3& x = a[i].T_w_b;
+    const SE3& y = b[i].T_w_b;
+    if (a[i].t != b[i].t || std::memcmp(x.translation().data(), y.translation().data(), 3 * sizeof(double)) ||
+        std::memcmp(x.so3().coeffs().data(), y.so3().coeffs().data(), 4 * sizeof(double)))
+      return false;
+  }
+  return true;
+}
+
+double maxPositionDiff(const RunResult& a, const RunResult& b) {
+  double d = 0;
+  for (size_t i = 0; i < std::min(a.trajectory.size(), b.trajectory.size()); ++i)
+    d = std::max(d, (a.trajectory[i].T_w_b.translation() - b.trajectory[i].T_w_b.translation()).norm());
+  return d;
+}
+
+// Determinism (docs/pipeline.md): the sequential run without read-ahead repeats bit for bit,
+// and so do the threaded run and the read-ahead, equal to it: the only value the back-end
+// hands the front-end (the gyro bias of the rotation prior) is taken
+// pipeline.gyro_bias_lag_frames frames back in both modes, never "whatever is latest".
+TEST(Pipeline, SequentialAndThreadedRunsAreBitIdentical) {
   sim::SimOptions o;
   o.seed = 5;
   o.duration_s = 6.0;
   const std::string ds = ensureSequence("room_clean_6s_seed5", o);
   SystemConfig seq = testConfig();
+  seq.pipeline.max_frames = 60;  // 3 s: initialized at 0.5 s, 50 poses; 8 runs in all
   seq.pipeline.threaded = false;
-  SystemConfig thr = seq;
-  thr.pipeline.threaded = true;
-  const RunResult a = runOn(ds, seq), b = runOn(ds, thr);
-  ASSERT_EQ(a.trajectory.size(), b.trajectory.size());
-  // The threaded pipeline hands the front-end the latest gyro bias, which may be one frame
-  // older than in the sequential run; the estimates still agree closely.
-  double max_diff = 0;
-  for (size_t i = 0; i < a.trajectory.size(); ++i)
-    max_diff = std::max(max_diff, (a.trajectory[i].T_w_b.translation() -
-                                   b.trajectory[i].T_w_b.translation()).norm());
-  EXPECT_LT(max_diff, 0.02);
-  std::printf("threaded vs sequential: max position difference %.5f m\n", max_diff);
-  // Sequential runs repeat (to rounding: OpenCV's parallel loops may sum in another order).
-  const RunResult c = runOn(ds, seq);
-  ASSERT_EQ(a.trajectory.size(), c.trajectory.size());
-  double rerun_diff = 0;
-  for (size_t i = 0; i < a.trajectory.size(); ++i)
-    rerun_diff = std::max(rerun_diff, (a.trajectory[i].T_w_b.translation() -
-                                       c.trajectory[i].T_w_b.translation()).norm());
-  EXPECT_LT(rerun_diff, 1e-6);
-  std::printf("sequential rerun: max position difference %.3g m\n", rerun_diff);
-  // Reading ahead on a thread (the default) changes nothing but the timing.
-  ASSERT_GT(seq.pipeline.prefetch_frames, 0);
-  SystemConfig direct = seq;
-  direct.pipeline.prefetch_frames = 0;
-  const RunResult d = runOn(ds, direct);
-  ASSERT_EQ(a.trajectory.size(), d.trajectory.size());
-  double prefetch_diff = 0;
-  for (size_t i = 0; i < a.trajectory.size(); ++i)
-    prefetch_diff = std::max(prefetch_diff, (a.trajectory[i].T_w_b.translation() -
-                                             d.trajectory[i].T_w_b.translation()).norm());
-  EXPECT_LT(prefetch_diff, 1e-6);
+  seq.pipeline.prefetch_frames = 0;
+  const RunResult a = runOn(ds, seq), c = runOn(ds, seq);
+  ASSERT_GT(a.trajectory.size(), 40u);
+  EXPECT_TRUE(sameBits(a.trajectory, c.trajectory))
+      << "sequential rerun differs by " << maxPositionDiff(a, c) << " m";
+  SystemConfig thr = testConfig();
+  thr.pipeline.max_frames = seq.pipeline.max_frames;
+  ASSERT_TRUE(thr.pipeline.threaded);
+  ASSERT_GT(thr.pipeline.prefetch_frames, 0);
+  const RunResult b = runOn(ds, thr), d = runOn(ds, thr);
+  EXPECT_TRUE(sameBits(a.trajectory, b.trajectory))
+      << "threaded vs sequential differ by " << maxPositionDiff(a, b) << " m";
+  EXPECT_TRUE(sameBits(b.trajectory, d.trajectory))
+      << "threaded rerun differs by " << maxPositionDiff(b, d) << " m";
+  // A lag shorter than the queue makes the front-end wait for the back-end: still the same
+  // result as sequentially with that lag.
+  seq.pipeline.gyro_bias_lag_frames = thr.pipeline.gyro_bias_lag_frames = 1;
+  EXPECT_TRUE(sameBits(runOn(ds, seq).trajectory, runOn(ds, thr).trajectory));
 }
 
 // A reader that fails at frame 20 (as on an image it cannot decode into gray): the run ends
-// with the reader's exception, with or without the threads and the read-ahead, instead of
-// std::terminate on a joinable back-end thread.
+// there with the reader's message in RunResult::error, what was done kept and marked partial,
+// with or without the threads and the read-ahead (never std::terminate on a joinable thread).
 class FailingReader : public ForwardingReader {
  public:
   using ForwardingReader::ForwardingReader;
@@ -142,11 +154,12 @@ class FailingReader : public ForwardingReader {
   }
 };
 
-TEST(Pipeline, ReaderErrorEndsTheRunWithItsException) {
+TEST(Pipeline, ReaderErrorEndsTheRunPartialWithItsMessage) {
   sim::SimOptions o;
   o.seed = 5;
   o.duration_s = 6.0;
   const std::string ds = ensureSequence("room_clean_6s_seed5", o);
+  std::vector<StampedPose> first;
   for (bool threaded : {true, false}) {
     for (int prefetch : {4, 0}) {
       SystemConfig cfg = testConfig();
@@ -154,8 +167,15 @@ TEST(Pipeline, ReaderErrorEndsTheRunWithItsException) {
       cfg.pipeline.prefetch_frames = prefetch;
       FailingReader reader(ds);
       Runner runner(cfg, reader.calibration());
-      EXPECT_THROW(runner.run(reader), std::runtime_error)
-          << "threaded " << threaded << " prefetch " << prefetch;
+      const RunResult r = runner.run(reader);
+      const std::string what = "threaded " + std::to_string(threaded) + " prefetch " + std::to_string(prefetch);
+      EXPECT_EQ(r.error, "cam0/data/x.png: unsupported channel count 2") << what;
+      EXPECT_TRUE(r.interrupted) << what;
+      EXPECT_FALSE(r.success) << what;
+      EXPECT_EQ(r.frames_processed, 20u) << what;
+      EXPECT_GT(r.trajectory.size(), 5u) << what;
+      if (first.empty()) first = r.trajectory;
+      EXPECT_TRUE(sameBits(first, r.trajectory)) << what;
     }
   }
   SystemConfig bad = testConfig();
@@ -163,6 +183,16 @@ TEST(Pipeline, ReaderErrorEndsTheRunWithItsException) {
   EurocReader reader(ds);
   Runner runner(bad, reader.calibration());
   EXPECT_THROW(runner.run(reader), std::invalid_argument);
+  // A start past the end is refused before any work, naming the key and the frame count.
+  SystemConfig late = testConfig();
+  late.pipeline.start_frame = 100000;
+  try {
+    Runner(late, reader.calibration()).run(reader);
+    FAIL() << "expected an error";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_EQ(std::string(e.what()).rfind("pipeline.start_frame=100000 is past the end: ", 0), 0u) << e.what();
+    EXPECT_NE(std::string(e.what()).find(" has 121 stereo frames"), std::string::npos) << e.what();
+  }
 }
 
 TEST(Pipeline, HeavilyDegradedSequenceCompletesAndReportsStatus) {

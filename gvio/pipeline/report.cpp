@@ -3,7 +3,9 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 
+#include "gvio/core/atomic_file.hpp"
 #include "gvio/eval/eval_json.hpp"
 #include "gvio/eval/svg_plot.hpp"
 
@@ -69,6 +71,8 @@ nlohmann::json makeRunReport(const RunResult& r, const ConfigSchema& config,
   nlohmann::json j;
   j["dataset"] = dataset;
   j["partial"] = r.interrupted;
+  if (r.interrupted) j["partial_reason"] = partialReason(r);
+  if (!r.error.empty()) j["error"] = r.error;
   j["success"] = r.success;  // the paper's definition: poses for >= 90% of the frames
   {
     RunHealth h = r.health;
@@ -100,16 +104,62 @@ nlohmann::json makeRunReport(const RunResult& r, const ConfigSchema& config,
   return j;
 }
 
+namespace {
+
+nlohmann::json mappingJson(const RunResult& r, const std::string& ply) {
+  nlohmann::json m = {{"mapped_frames", r.mapped_frames},
+                      {"gaussians", r.mapper->map().size()},
+                      {"ply", ply}};
+  const MapRefinement& mr = r.mapper->refinement();
+  if (mr.done) {
+    const RefineStats& st = mr.stats;
+    m["refinement"] = {{"params", r.mapper->config().photometric_params},
+                       {"iterations", st.iterations},
+                       {"keyframes_kept", mr.keyframes_kept},
+                       {"keyframes_seen", mr.keyframes_seen},
+                       {"image_size", {mr.image_width, mr.image_height}},
+                       {"keyframe_psnr_before_db", mr.psnr_before_db},
+                       {"keyframe_psnr_after_db", mr.psnr_after_db},
+                       {"mean_iter_ms", st.mean_iter_ms},
+                       {"total_ms", mr.total_ms},
+                       {"loss_first", st.loss.empty() ? 0.0 : st.loss.front()},
+                       {"loss_last", st.loss.empty() ? 0.0 : st.loss.back()},
+                       {"mean_shift_m", st.mean_shift_m},
+                       {"mean_d2", st.mean_d2},
+                       {"at_gate", st.at_gate}};
+  }
+  return m;
+}
+
+// Runs one writer; on failure records the error (the path stays "": never "wrote" it).
+void tryWrite(const std::string& path, std::string* written, std::vector<std::string>* errors,
+              const std::function<void()>& write) {
+  try {
+    write();
+    *written = path;
+  } catch (const std::exception& e) {
+    errors->push_back(e.what());
+  }
+}
+
+}  // namespace
+
 RunOutputs writeRunOutputs(const std::string& out_dir, const RunResult& r,
                            const ConfigSchema& config, const std::string& dataset,
                            const std::string& gt_path) {
   namespace fs = std::filesystem;
-  fs::create_directories(out_dir);
   RunOutputs o;
+  try {
+    ensureWritableDir(out_dir);
+  } catch (const std::exception& e) {
+    o.errors.push_back(e.what());
+    return o;
+  }
+  const auto in_out = [&](const char* name) { return (fs::path(out_dir) / name).string(); };
   std::vector<std::string> header = {"gvio trajectory: t[s] x y z qx qy qz qw (body in world)"};
-  if (r.interrupted) header.push_back("partial: true (interrupted before the end of the dataset)");
-  o.trajectory = (fs::path(out_dir) / "trajectory.txt").string();
-  writeTumTrajectory(o.trajectory, r.trajectory, header);
+  if (r.interrupted) header.push_back("partial: true (" + partialReason(r) + ")");
+  tryWrite(in_out("trajectory.txt"), &o.trajectory, &o.errors,
+           [&] { writeTumTrajectory(in_out("trajectory.txt"), r.trajectory, header); });
 
   std::string eval_error;
   if (!gt_path.empty()) {
@@ -117,49 +167,38 @@ RunOutputs writeRunOutputs(const std::string& out_dir, const RunResult& r,
       EvalOptions opt;
       opt.rpe_deltas_m = {1.0, 5.0};
       o.ate = evaluateAte(readTrajectory(gt_path), r.trajectory, opt);
-      o.eval_json = (fs::path(out_dir) / "eval.json").string();
-      writeEvalJson(o.eval_json, *o.ate);
-      o.plot = (fs::path(out_dir) / "trajectory.svg").string();
-      writeTrajectorySvg(o.plot, *o.ate, dataset + (r.interrupted ? " (partial)" : ""));
     } catch (const std::exception& e) {
       eval_error = e.what();
       std::fprintf(stderr, "gvio: evaluation failed: %s\n", e.what());
     }
   }
+  if (o.ate) {
+    tryWrite(in_out("eval.json"), &o.eval_json, &o.errors,
+             [&] { writeEvalJson(in_out("eval.json"), *o.ate); });
+    tryWrite(in_out("trajectory.svg"), &o.plot, &o.errors, [&] {
+      writeTrajectorySvg(in_out("trajectory.svg"), *o.ate,
+                         dataset + (r.interrupted ? " (partial)" : ""));
+    });
+  }
   nlohmann::json rep = makeRunReport(r, config, dataset, o.ate ? &*o.ate : nullptr);
   if (!gt_path.empty()) rep["ground_truth"] = gt_path;
   if (!eval_error.empty()) rep["eval_error"] = eval_error;
   if (r.mapper) {
-    o.map = (fs::path(out_dir) / "map.ply").string();
-    r.mapper->writePly(o.map);
-    rep["mapping"] = {{"mapped_frames", r.mapped_frames},
-                      {"gaussians", r.mapper->map().size()},
-                      {"ply", o.map}};
-    const MapRefinement& mr = r.mapper->refinement();
-    if (mr.done) {
-      const RefineStats& st = mr.stats;
-      rep["mapping"]["refinement"] = {
-          {"params", r.mapper->config().photometric_params},
-          {"iterations", st.iterations},
-          {"keyframes_kept", mr.keyframes_kept},
-          {"keyframes_seen", mr.keyframes_seen},
-          {"image_size", {mr.image_width, mr.image_height}},
-          {"keyframe_psnr_before_db", mr.psnr_before_db},
-          {"keyframe_psnr_after_db", mr.psnr_after_db},
-          {"mean_iter_ms", st.mean_iter_ms},
-          {"total_ms", mr.total_ms},
-          {"loss_first", st.loss.empty() ? 0.0 : st.loss.front()},
-          {"loss_last", st.loss.empty() ? 0.0 : st.loss.back()},
-          {"mean_shift_m", st.mean_shift_m},
-          {"mean_d2", st.mean_d2},
-          {"at_gate", st.at_gate}};
-    }
+    tryWrite(in_out("map.ply"), &o.map, &o.errors, [&] { r.mapper->writePly(in_out("map.ply")); });
+    rep["mapping"] = mappingJson(r, o.map);
   }
-  o.report = (fs::path(out_dir) / "report.json").string();
-  std::ofstream(o.report) << rep.dump(2) << "\n";
-  o.config = (fs::path(out_dir) / "config.yaml").string();
-  std::ofstream(o.config) << "# resolved gvio configuration\n" << config.toYaml();
+  if (!o.errors.empty()) rep["write_errors"] = o.errors;
+  tryWrite(in_out("report.json"), &o.report, &o.errors,
+           [&] { writeFileAtomic(in_out("report.json"), rep.dump(2) + "\n"); });
+  tryWrite(in_out("config.yaml"), &o.config, &o.errors, [&] {
+    writeFileAtomic(in_out("config.yaml"), "# resolved gvio configuration\n" + config.toYaml());
+  });
   return o;
+}
+
+std::string partialReason(const RunResult& r) {
+  if (!r.error.empty()) return "stopped by an error: " + r.error;
+  return "interrupted before the end of the dataset";
 }
 
 std::string runSummary(const RunResult& r, const AteResult* ate) {
@@ -169,7 +208,7 @@ std::string runSummary(const RunResult& r, const AteResult* ate) {
                 "frames: %zu processed of %zu, %zu with a pose, %d restart(s)%s\n"
                 "init: %s after %.2f s; wall %.1f s (%.1f fps), peak memory %.0f MiB\n",
                 r.frames_processed, r.frames_total, r.frames_with_pose, r.failures,
-                r.interrupted ? " [PARTIAL: interrupted]" : "",
+                r.interrupted ? (r.error.empty() ? " [PARTIAL: interrupted]" : " [PARTIAL: error]") : "",
                 r.init_method.empty() ? "never" : r.init_method.c_str(), r.init_time_s, r.wall_s,
                 r.wall_s > 0 ? r.frames_processed / r.wall_s : 0.0, r.peak_memory_mib);
   s += buf;

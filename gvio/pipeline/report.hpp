@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "gvio/core/config.hpp"
 #include "gvio/eval/ate.hpp"
@@ -21,10 +22,18 @@ nlohmann::json makeRunReport(const RunResult& r, const ConfigSchema& config,
 struct RunOutputs {
   std::string trajectory, report, config, eval_json, plot, map;  // paths written ("" if not)
   std::optional<AteResult> ate;
+  // Files that could not be written (full disk, folder not writable), one message each
+  // naming the file; their paths above stay "".
+  std::vector<std::string> errors;
 };
 
+// Why a partial run stopped: the error that ended it, or the interruption (SIGINT/SIGTERM).
+std::string partialReason(const RunResult& r);
+
 // Evaluates against `gt_path` when given (errors in the evaluation are reported on stderr
-// and in the report, never lose the trajectory).
+// and in the report, never lose the trajectory). Every file goes through AtomicFile
+// (gvio/core/atomic_file.hpp); one that fails is listed in `errors` (and in report.json's
+// "write_errors" when that one can still be written), the others are still written.
 RunOutputs writeRunOutputs(const std::string& out_dir, const RunResult& r,
                            const ConfigSchema& config, const std::string& dataset,
                            const std::string& gt_path);

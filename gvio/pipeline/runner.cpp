@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <condition_variable>
 #include <cmath>
 #include <mutex>
 #include <optional>
@@ -106,7 +107,6 @@ class BackendWorker {
       }
       result_->trajectory.push_back({obs.t, stitcher_.apply(s.T_w_b)});
       maybeMap(item, result_->trajectory.back().T_w_b);
-      std::lock_guard<std::mutex> lock(bias_mutex_);
       b_g_ = s.b_g;
     } else {
       ++result_->frames_lost;
@@ -117,6 +117,9 @@ class BackendWorker {
       restart("fewer than " + std::to_string(cfg_.pipeline.lost_min_features) +
               " stereo features for " + std::to_string(poor_frames_) + " frames");
     }
+    std::lock_guard<std::mutex> lock(bias_mutex_);
+    bias_after_.push_back(b_g_);
+    bias_cv_.notify_all();
   }
 
   // Dense stereo + triangulation + fusion of frames spaced by the pipeline's map keyframe
@@ -136,9 +139,26 @@ class BackendWorker {
     ++result_->mapped_frames;
   }
 
-  Vec3 gyroBias() const {
+  // The gyro bias as estimated once frame `frame` (0-based, counted by the back-end) was
+  // processed; zero before the first frame. Waits for the back-end thread to get there, so
+  // what the front-end sees does not depend on thread timing (deterministic threaded runs).
+  // After fail() it returns the latest estimate instead of waiting.
+  Vec3 gyroBiasAfter(long frame) const {
+    if (frame < 0) return Vec3::Zero();
+    std::unique_lock<std::mutex> lock(bias_mutex_);
+    bias_cv_.wait(lock, [&] { return long(bias_after_.size()) > frame || failed_; });
+    if (long(bias_after_.size()) > frame) return bias_after_[frame];
+    return bias_after_.empty() ? Vec3::Zero() : bias_after_.back();
+  }
+  void fail(const std::string& what) {
     std::lock_guard<std::mutex> lock(bias_mutex_);
-    return b_g_;
+    if (error_.empty()) error_ = what;
+    failed_ = true;
+    bias_cv_.notify_all();
+  }
+  std::string error() const {
+    std::lock_guard<std::mutex> lock(bias_mutex_);
+    return error_;
   }
   void finish() {
     result_->timers.merge(est_.timers(), "backend.");
@@ -177,13 +197,53 @@ class BackendWorker {
   int poor_frames_ = 0;
   SE3 last_mapped_;
   bool mapped_any_ = false;
+  Vec3 b_g_ = Vec3::Zero();  // back-end thread only
   mutable std::mutex bias_mutex_;
-  Vec3 b_g_ = Vec3::Zero();
+  mutable std::condition_variable bias_cv_;
+  std::vector<Vec3> bias_after_;  // b_g_ after each processed frame
+  bool failed_ = false;
+  std::string error_;
 };
+
+// Where the IMU and the processed frames lie in time: for the health verdict (IMU that never
+// overlaps the images, or starts after them).
+void noteSpan(TimeNs t, TimeNs* first, TimeNs* last) {
+  if (*first < 0 || t < *first) *first = t;
+  if (t > *last) *last = t;
+}
 
 }  // namespace
 
 Runner::Runner(const SystemConfig& cfg, const RigCalibration& rig) : cfg_(cfg), rig_(rig) {}
+
+namespace {
+
+// Counts, health and timings once the frames are done (or the run stopped).
+void finishResult(RunResult& result, const PipelineConfig& pc, const Frontend& frontend,
+                  const TimerRegistry& pipeline_timers, const DatasetReader& reader,
+                  std::chrono::steady_clock::time_point t_start) {
+  result.frames_with_pose = result.trajectory.size();
+  result.frontend = frontend.totalStats();
+  result.timers.merge(frontend.timers());  // already named "frontend.*"
+  result.timers.merge(pipeline_timers, "pipeline.");
+  if (result.mapper) result.timers.merge(result.mapper->timers());
+  result.dataset_warnings = reader.warnings();
+  result.wall_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+  result.peak_memory_mib = peakMemoryMiB();
+  const double ratio =
+      result.frames_total ? double(result.frames_with_pose) / result.frames_total : 0.0;
+  result.success = !result.interrupted && ratio >= pc.success_min_ratio;
+  HealthInputs& h = result.backend_health;
+  h.failures = result.failures;
+  h.failure_reasons = result.failure_reasons;
+  h.frames_processed = result.frames_processed;
+  h.frames_with_pose = result.frames_with_pose;
+  h.min_pose_ratio = pc.success_min_ratio;
+  result.health = assessHealth(result.trajectory, h, pc.health);
+}
+
+}  // namespace
 
 RunResult Runner::run(DatasetReader& reader, const std::atomic<bool>* stop) {
   RunResult result;
@@ -196,6 +256,12 @@ RunResult Runner::run(DatasetReader& reader, const std::atomic<bool>* stop) {
       pc.max_frames > 0 ? std::min<size_t>(available, pc.max_frames) : available;
 
   if (pc.prefetch_frames < 0) throw std::invalid_argument("pipeline.prefetch_frames must be >= 0");
+  if (pc.start_frame > 0 && size_t(pc.start_frame) >= reader.numFrames())
+    throw std::invalid_argument("pipeline.start_frame=" + std::to_string(pc.start_frame) +
+                                " is past the end: " + reader.name() + " has " +
+                                std::to_string(reader.numFrames()) + " stereo frames");
+  if (pc.gyro_bias_lag_frames < 1)
+    throw std::invalid_argument("pipeline.gyro_bias_lag_frames must be >= 1");
 
   std::unique_ptr<StereoMatcher> matcher;
   if (cfg_.frontend.stereo.matcher == "searaft")
@@ -211,12 +277,19 @@ RunResult Runner::run(DatasetReader& reader, const std::atomic<bool>* stop) {
   BoundedQueue<BackendItem> queue(pc.queue_capacity);
   std::thread backend_thread;
   if (pc.threaded) {
+    // An exception in the back-end (thread 2) ends the run like one in the front-end: it is
+    // recorded, the queue closes (the front-end's push returns) and the outputs are partial.
     backend_thread = std::thread([&] {
-      while (auto item = queue.pop()) backend.process(*item);
+      try {
+        while (auto item = queue.pop()) backend.process(*item);
+      } catch (const std::exception& e) {
+        backend.fail(e.what());
+        queue.close();
+      }
     });
   }
-  // An exception out of the loop below (a corrupt image file) must not leave the back-end
-  // thread joinable (std::terminate): close its queue and join it on the way out.
+  // Whatever leaves this function early must not leave the back-end thread joinable
+  // (std::terminate): close its queue and join it on the way out.
   struct JoinOnExit {
     BoundedQueue<BackendItem>& q;
     std::thread& t;
@@ -242,49 +315,70 @@ RunResult Runner::run(DatasetReader& reader, const std::atomic<bool>* stop) {
   DatasetEvent ev;
   const auto wall0 = std::chrono::steady_clock::now();
   TimerRegistry pipeline_timers;
+  HealthInputs& span = result.backend_health;
   // Image decoding on its own thread, ahead of the front-end (gone before reader.warnings()).
   std::unique_ptr<PrefetchReader> prefetch;
   if (pc.prefetch_frames > 0)
     prefetch = std::make_unique<PrefetchReader>(reader, static_cast<size_t>(pc.prefetch_frames));
   DatasetReader& source = prefetch ? static_cast<DatasetReader&>(*prefetch) : reader;
-  while (result.frames_processed < result.frames_total && source.next(&ev)) {
-    if (stop && stop->load()) {
-      result.interrupted = true;
-      break;
-    }
-    if (ev.type == DatasetEvent::Type::kImu) {
-      pending.imu.push_back(ev.imu);
-      since_last_frame.push_back(ev.imu);
-      continue;
-    }
-    if (seen_frames++ < size_t(pc.start_frame)) {
-      // Skipped frames still deliver their IMU so the estimator sees a continuous stream.
+  // An exception out of the reader (a corrupt image), the front-end or the back-end ends the
+  // run: what was done is kept, marked partial, with the error (RunResult::error).
+  try {
+    while (result.frames_processed < result.frames_total && source.next(&ev)) {
+      if (stop && stop->load()) {
+        result.interrupted = true;
+        break;
+      }
+      if (ev.type == DatasetEvent::Type::kImu) {
+        ++span.imu_samples;
+        noteSpan(ev.imu.t, &span.imu_first_t, &span.imu_last_t);
+        pending.imu.push_back(ev.imu);
+        since_last_frame.push_back(ev.imu);
+        continue;
+      }
+      if (seen_frames++ < size_t(pc.start_frame)) {
+        // Skipped frames still deliver their IMU so the estimator sees a continuous stream.
+        since_last_frame.clear();
+        continue;
+      }
+      if (pc.realtime) {
+        if (first_frame_t < 0) first_frame_t = ev.frame.t;
+        std::this_thread::sleep_until(wall0 + std::chrono::nanoseconds(ev.frame.t - first_frame_t));
+      }
+      noteSpan(ev.frame.t, &span.frame_first_t, &span.frame_last_t);
+      ScopedTimer frame_timer(&pipeline_timers, "frame");
+      std::optional<Mat3> prior;
+      if (pc.gyro_prior && prev_frame_t >= 0) {
+        // The bias the back-end had gyro_bias_lag_frames frames ago, in both modes: the
+        // threaded run then matches the sequential one exactly (docs/pipeline.md).
+        const long k = static_cast<long>(result.frames_processed);
+        prior = gyroPrior(since_last_frame, prev_frame_t, ev.frame.t,
+                          backend.gyroBiasAfter(k - pc.gyro_bias_lag_frames), rig_.stereo.T_b_c(0));
+      }
+      pending.obs = frontend.process(ev.frame, prior);
+      pending.has_frame = true;
+      if (result.mapper) pending.images = ev.frame;
+      prev_frame_t = ev.frame.t;
       since_last_frame.clear();
-      continue;
+      deliver(std::move(pending));
+      pending = BackendItem{};
+      ++result.frames_processed;
+      progress.update(result.frames_processed);
+      if (!backend.error().empty()) break;
     }
-    if (pc.realtime) {
-      if (first_frame_t < 0) first_frame_t = ev.frame.t;
-      std::this_thread::sleep_until(wall0 + std::chrono::nanoseconds(ev.frame.t - first_frame_t));
-    }
-    ScopedTimer frame_timer(&pipeline_timers, "frame");
-    std::optional<Mat3> prior;
-    if (pc.gyro_prior && prev_frame_t >= 0)
-      prior = gyroPrior(since_last_frame, prev_frame_t, ev.frame.t, backend.gyroBias(),
-                        rig_.stereo.T_b_c(0));
-    pending.obs = frontend.process(ev.frame, prior);
-    pending.has_frame = true;
-    if (result.mapper) pending.images = ev.frame;
-    prev_frame_t = ev.frame.t;
-    since_last_frame.clear();
-    deliver(std::move(pending));
-    pending = BackendItem{};
-    ++result.frames_processed;
-    progress.update(result.frames_processed);
+  } catch (const std::exception& e) {
+    result.error = e.what();
+    backend.fail(e.what());  // a front-end waiting for a bias must not wait for ever
   }
   prefetch.reset();
   if (pc.threaded) {
     queue.close();
     backend_thread.join();
+  }
+  if (result.error.empty()) result.error = backend.error();
+  if (!result.error.empty()) {
+    result.interrupted = true;
+    spdlog::error("run stopped after {} frames: {}", result.frames_processed, result.error);
   }
   backend.finish();
   // The photometric refinement runs once, at the end, on the kept keyframe images with their
@@ -300,21 +394,7 @@ RunResult Runner::run(DatasetReader& reader, const std::atomic<bool>* stop) {
                      mr.stats.iterations, mr.keyframes_kept, mr.psnr_before_db, mr.psnr_after_db);
     }
   }
-  result.frames_with_pose = result.trajectory.size();
-  result.frontend = frontend.totalStats();
-  result.timers.merge(frontend.timers());  // already named "frontend.*"
-  result.timers.merge(pipeline_timers, "pipeline.");
-  if (result.mapper) result.timers.merge(result.mapper->timers());
-  result.dataset_warnings = reader.warnings();
-  result.wall_s =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
-  result.peak_memory_mib = peakMemoryMiB();
-  const double ratio =
-      result.frames_total ? double(result.frames_with_pose) / result.frames_total : 0.0;
-  result.success = !result.interrupted && ratio >= pc.success_min_ratio;
-  result.backend_health.failures = result.failures;
-  result.backend_health.failure_reasons = result.failure_reasons;
-  result.health = assessHealth(result.trajectory, result.backend_health, pc.health);
+  finishResult(result, pc, frontend, pipeline_timers, reader, t_start);
   progress.finish();
   return result;
 }

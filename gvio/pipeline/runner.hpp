@@ -2,7 +2,10 @@
 // The system end to end: a dataset reader feeds the front-end (thread 1), whose
 // FrameObservations and the IMU samples reach the back-end (thread 2) through a bounded queue
 // (the paper's parallel front-end/back-end). Tracking loss restarts the estimator in a new
-// segment. Deterministic when `pipeline.threaded` is false.
+// segment. Deterministic in both modes: the only value the back-end hands back to the
+// front-end (the gyro bias for the rotation prior) is taken a fixed number of frames back
+// (pipeline.gyro_bias_lag_frames), waiting for it if need be, so the threaded run equals the
+// sequential one bit for bit (docs/pipeline.md, "Determinism").
 #include <atomic>
 #include <memory>
 #include <string>
@@ -28,7 +31,8 @@ struct RunResult {
   int failures = 0;              // restarts after tracking loss
   std::vector<std::string> failure_reasons;
   int segments = 0;
-  bool interrupted = false;      // stopped early (Ctrl-C): the outputs are partial
+  bool interrupted = false;      // stopped early (Ctrl-C, or `error`): the outputs are partial
+  std::string error;             // the exception that stopped the run ("" if none)
   bool success = false;          // poses for >= success_min_ratio of the frames, not interrupted
   // Back-end counts summed over the segments (zero-velocity test, outliers) and the
   // ground-truth-free divergence verdict built from them and the trajectory (health.hpp).
@@ -55,7 +59,9 @@ class Runner {
     learned_stereo_ = std::move(stereo);
     learned_temporal_ = std::move(temporal);
   }
-  // Runs to the end of the dataset or until *stop becomes true.
+  // Runs to the end of the dataset or until *stop becomes true. An exception from the
+  // reader, the front-end or the back-end ends the run early: the result holds what was done,
+  // with `interrupted` and `error` set (configuration errors still throw, before any work).
   RunResult run(DatasetReader& reader, const std::atomic<bool>* stop = nullptr);
 
  private:

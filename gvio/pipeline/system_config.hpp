@@ -22,6 +22,10 @@ struct PipelineConfig {
   int start_frame = 0;           // skip this many frames at the start
   bool progress = true;          // progress line on stderr
   bool gyro_prior = true;        // hand the front-end the gyro-integrated rotation prior
+  // The prior of frame k uses the gyro bias the back-end had after frame k - this, in both
+  // modes: threaded runs are then deterministic and equal to sequential ones. With
+  // queue_capacity + 2 or more the front-end never waits for the back-end.
+  int gyro_bias_lag_frames = 6;
   // Recovery: when tracking is lost the estimator restarts and a new segment begins.
   int lost_min_features = 8;     // fewer stereo features than this for `lost_frames` frames
   int lost_frames = 10;
