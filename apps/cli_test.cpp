@@ -118,6 +118,11 @@ TEST_F(Cli, UsageErrorsExitWithTheDocumentedCode1) {
   EXPECT_EQ(r.code, 1);
   EXPECT_NE(r.err.find("--out"), std::string::npos) << r.err;
   EXPECT_EQ(gvio("eval --gt x").code, 1);
+  // Numeric options of the subcommands are range-checked by CLI11 (a usage error).
+  const Result neg = gvio("eval --gt a --est b --max-dt -1");
+  EXPECT_EQ(neg.code, 1);
+  EXPECT_NE(neg.err.find("--max-dt"), std::string::npos) << neg.err;
+  EXPECT_EQ(gvio("demo --duration -5").code, 1);
 }
 
 TEST_F(Cli, OutOfRangeParametersAreRefusedNamingTheKey) {

@@ -25,7 +25,9 @@ void addDemo(CLI::App& app, ExitCode* rc) {
   cmd->add_option("--out", a->out, "output folder")->capture_default_str();
   cmd->add_option("--cache", a->cache,
                   "where the simulated sequence is kept (default: <out>/sim_room_<duration>s)");
-  cmd->add_option("--duration", a->duration, "seconds to simulate")->capture_default_str();
+  cmd->add_option("--duration", a->duration, "seconds to simulate")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
   cmd->add_option("--seed", a->seed, "simulator seed")->capture_default_str();
   cmd->add_option("--set", a->overrides, "override a parameter: key=value (repeatable)");
   cmd->callback([a, rc] {

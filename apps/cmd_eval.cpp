@@ -96,7 +96,8 @@ void addEval(CLI::App& app, ExitCode* rc) {
       ->required();
   cmd->add_option("--est", q->est, "estimate: TUM file or EuRoC CSV")->required();
   cmd->add_option("--align", q->align, "alignment: se3 (default), sim3 or none");
-  cmd->add_option("--max-dt", q->max_dt, "association tolerance in seconds (default 0.01)");
+  cmd->add_option("--max-dt", q->max_dt, "association tolerance in seconds (default 0.01)")
+      ->check(CLI::PositiveNumber);
   cmd->add_option("--association", q->association,
                   "evo (default: nearest stamp, as evo) or tum (greedy one-to-one, as TUM's "
                   "evaluate_ate.py, which uses --max-dt 0.02)");

@@ -117,8 +117,9 @@ void addFlow(CLI::App& app, ExitCode* rc) {
   c->add_option("--image2", q->image2, "second image")->required();
   c->add_option("--iters", q->iters, "refinement iterations (default 1)")->check(CLI::Range(0, 64));
   c->add_option("--scale", q->scale, "run at 2^scale resolution (-1: half)")->check(CLI::Range(-3, 1));
-  c->add_option("--threads", q->threads, "LibTorch threads (0: all cores)");
-  c->add_option("--repeat", q->repeat, "timed runs after one warm-up (0: one untimed-warm-up-free run)");
+  c->add_option("--threads", q->threads, "LibTorch threads (0: all cores)")->check(CLI::Range(0, 1024));
+  c->add_option("--repeat", q->repeat, "timed runs after one warm-up (0: one untimed-warm-up-free run)")
+      ->check(CLI::Range(0, 100000));
   c->add_flag("--temporal", q->temporal, "time with image1's features cached (frame-to-frame use)");
   c->add_option("--out", q->out, "output folder")->required();
   c->callback([q, rc] { rc->value = runFlow(*q); });

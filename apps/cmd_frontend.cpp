@@ -165,7 +165,8 @@ void addFrontend(CLI::App& app, ExitCode* rc) {
   cmd->add_option("--dataset", q->dataset, "EuRoC/ASL sequence folder (or its mav0 folder)")
       ->required();
   cmd->add_option("--out", q->out, "output folder")->required();
-  cmd->add_option("--frames", q->frames, "process at most N frames (default: all)");
+  cmd->add_option("--frames", q->frames, "process at most N frames (default: all)")
+      ->check(CLI::NonNegativeNumber);
   cmd->add_flag("--draw", q->draw, "write PNGs of tracks and stereo matches");
   cmd->add_flag("--gyro-prior", q->gyro_prior,
                 "predict tracks from the integrated gyro rotation (no bias correction)");

@@ -252,12 +252,16 @@ void addRender(CLI::App& app, ExitCode* rc) {
   cmd->add_option("--out", q->out, "output folder")->required();
   cmd->add_flag("--compare", q->compare, "build and compare the maps (uncertainty/isotropic)");
   cmd->add_option("--keyframe-every", q->keyframe_every, "--compare: a keyframe every K frames")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
   cmd->add_option("--eval-frames", q->eval_frames, "--compare: at most N held-out frames")
-      ->capture_default_str();
-  cmd->add_option("--max-frames", q->max_frames, "--compare: use the first N frames (0 = all)");
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--max-frames", q->max_frames, "--compare: use the first N frames (0 = all)")
+      ->check(CLI::NonNegativeNumber);
   cmd->add_option("--isotropic-scale", q->isotropic_scale,
-                  "--compare: isotropic Gaussian size (m; default: the median footprint)");
+                  "--compare: isotropic Gaussian size (m; default: the median footprint)")
+      ->check(CLI::NonNegativeNumber);
   cmd->add_option("--refine", q->refine,
                   "--compare: photometric refinement steps per map (= mapping.photometric_iters; "
                   "each mode is scored before and after)");
