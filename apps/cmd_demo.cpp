@@ -25,7 +25,9 @@ void addDemo(CLI::App& app, ExitCode* rc) {
   cmd->add_option("--out", a->out, "output folder")->capture_default_str();
   cmd->add_option("--cache", a->cache,
                   "where the simulated sequence is kept (default: <out>/sim_room_<duration>s)");
-  cmd->add_option("--duration", a->duration, "seconds to simulate")->capture_default_str();
+  cmd->add_option("--duration", a->duration, "seconds to simulate")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
   cmd->add_option("--seed", a->seed, "simulator seed")->capture_default_str();
   cmd->add_option("--set", a->overrides, "override a parameter: key=value (repeatable)");
   cmd->callback([a, rc] {
@@ -57,10 +59,7 @@ void addDemo(CLI::App& app, ExitCode* rc) {
     std::printf("demo: running gvio on it (ground truth from the simulator) ...\n");
     std::fflush(stdout);
     RunOutcome o = runDataset(req, installStopHandler());
-    std::printf("%s", runSummary(o.result, o.outputs.ate ? &*o.outputs.ate : nullptr).c_str());
-    std::printf("demo: wrote %s, %s, %s\n", o.outputs.trajectory.c_str(), o.outputs.report.c_str(),
-                o.outputs.plot.empty() ? "(no plot)" : o.outputs.plot.c_str());
-    rc->value = o.result.interrupted ? 130 : (o.result.success ? 0 : 3);
+    rc->value = reportOutcome(o, "demo: ");
   });
 }
 

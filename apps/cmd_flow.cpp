@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "apps/commands.hpp"
+#include "gvio/core/atomic_file.hpp"
 #include "gvio/learned/npy.hpp"
 #include "gvio/learned/searaft_flow.hpp"
 
@@ -95,7 +96,7 @@ int runFlow(const FlowRequest& q) {
        {{"context", tp.context}, {"features", tp.features}, {"pyramid", tp.pyramid},
         {"lookup", tp.lookup}, {"update", tp.update}, {"heads", tp.heads},
         {"upsample", tp.upsample}}}};
-  std::ofstream(fs::path(q.out) / "timing.json") << j.dump(2) << "\n";
+  writeFileAtomic((fs::path(q.out) / "timing.json").string(), j.dump(2) + "\n");
   std::printf("gvio flow: %dx%d, model %s, %d iteration(s), scale %d%s: min %.1f ms, median %.1f ms "
               "over %zu run(s)\n  context %.1f  features %.1f  lookup %.1f  update %.1f  heads %.1f  "
               "upsample %.1f ms\n  wrote %s/{flow.npy,info.npy,variance.npy,sigma.png,timing.json}\n",
@@ -116,8 +117,9 @@ void addFlow(CLI::App& app, ExitCode* rc) {
   c->add_option("--image2", q->image2, "second image")->required();
   c->add_option("--iters", q->iters, "refinement iterations (default 1)")->check(CLI::Range(0, 64));
   c->add_option("--scale", q->scale, "run at 2^scale resolution (-1: half)")->check(CLI::Range(-3, 1));
-  c->add_option("--threads", q->threads, "LibTorch threads (0: all cores)");
-  c->add_option("--repeat", q->repeat, "timed runs after one warm-up (0: one untimed-warm-up-free run)");
+  c->add_option("--threads", q->threads, "LibTorch threads (0: all cores)")->check(CLI::Range(0, 1024));
+  c->add_option("--repeat", q->repeat, "timed runs after one warm-up (0: one untimed-warm-up-free run)")
+      ->check(CLI::Range(0, 100000));
   c->add_flag("--temporal", q->temporal, "time with image1's features cached (frame-to-frame use)");
   c->add_option("--out", q->out, "output folder")->required();
   c->callback([q, rc] { rc->value = runFlow(*q); });

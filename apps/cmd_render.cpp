@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "apps/commands.hpp"
+#include "gvio/core/atomic_file.hpp"
 #include "gvio/io/euroc_reader.hpp"
 #include "gvio/io/text_util.hpp"
 #include "gvio/io/trajectory_io.hpp"
@@ -91,9 +92,7 @@ nlohmann::json scoresJson(const RenderScores& s) {
 }
 
 void writeJson(const fs::path& p, const nlohmann::json& j) {
-  std::ofstream out(p);
-  out << j.dump(2) << "\n";
-  if (!out) throw std::runtime_error(p.string() + ": cannot write");
+  writeFileAtomic(p.string(), j.dump(2) + "\n");
 }
 
 ConfigSchema bindConfigs(MappingConfig* m, FrontendConfig* fe,
@@ -253,12 +252,16 @@ void addRender(CLI::App& app, ExitCode* rc) {
   cmd->add_option("--out", q->out, "output folder")->required();
   cmd->add_flag("--compare", q->compare, "build and compare the maps (uncertainty/isotropic)");
   cmd->add_option("--keyframe-every", q->keyframe_every, "--compare: a keyframe every K frames")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
   cmd->add_option("--eval-frames", q->eval_frames, "--compare: at most N held-out frames")
-      ->capture_default_str();
-  cmd->add_option("--max-frames", q->max_frames, "--compare: use the first N frames (0 = all)");
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--max-frames", q->max_frames, "--compare: use the first N frames (0 = all)")
+      ->check(CLI::NonNegativeNumber);
   cmd->add_option("--isotropic-scale", q->isotropic_scale,
-                  "--compare: isotropic Gaussian size (m; default: the median footprint)");
+                  "--compare: isotropic Gaussian size (m; default: the median footprint)")
+      ->check(CLI::NonNegativeNumber);
   cmd->add_option("--refine", q->refine,
                   "--compare: photometric refinement steps per map (= mapping.photometric_iters; "
                   "each mode is scored before and after)");
