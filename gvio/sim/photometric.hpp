@@ -1,7 +1,7 @@
 #pragma once
 // Photometric camera effects of the simulator (docs/simulator.md): vignetting per lens, a real
-// camera's auto-exposure control loop per camera, and view-dependent (Blinn-Phong) specular
-// highlights from a few lights.
+// camera's auto-exposure control loop per camera, and view-dependent (Phong) specular
+// highlights (Phong) from a few lights.
 #include <Eigen/Core>
 #include <cmath>
 #include <cstdint>
@@ -63,21 +63,24 @@ class AutoExposure {
 // 8-bit image shows, saturation included; dn_i = 255 x gain x vignetting x radiance).
 double meteredMean(const std::vector<float>& dn, double exposure);
 
-// ---- Specular highlights (Blinn-Phong): on a surface with gloss k_s (Texture::gloss), each
-// light j adds k_s * s * I * max(0, n.h_j)^128 to the radiance (white, not multiplied by the
-// albedo; saturates), h_j = normalize(l_j + v), v towards the camera, l_j towards the light,
-// only where n.l_j > 0. No distance falloff.
+// ---- Specular highlights (Phong): on a surface with gloss k_s (Texture::gloss), each light j
+// adds k_s * s * I * max(0, r.l_j)^32 to the radiance (white, not multiplied by the albedo;
+// saturates), r = the view ray mirrored at the surface, l_j the unit direction towards the
+// light, only where n.l_j > 0. No distance falloff.
 struct SpecularLights {
   std::vector<Eigen::Vector4f> lights;  // xyz and w: 1 a point light at xyz, 0 a direction
   float intensity = 1.5f;               // I
 };
 constexpr int kMaxFrameLights = 6;  // per frame, the lights nearest the camera
+constexpr int kSpecularExponent = 32;
 
 // Radiance added at point p (3 floats) of a face with normal axis `axis` seen along unit ray
-// d (3 floats); `gain` = k_s x s.
+// d (3 floats); `gain` = k_s x s. No square root: (r.l)^2 / |l|^2 is cos^2.
 inline float specularRadiance(const SpecularLights& L, const float* p, int axis, const float* d,
                               float gain) {
   const float sign = d[axis] > 0.0f ? -1.0f : 1.0f;  // the normal faces the ray
+  float r[3] = {d[0], d[1], d[2]};
+  r[axis] = -r[axis];  // mirror direction
   float sum = 0.0f;
   for (const Eigen::Vector4f& q : L.lights) {
     float l[3] = {q[0], q[1], q[2]};
@@ -85,18 +88,14 @@ inline float specularRadiance(const SpecularLights& L, const float* p, int axis,
       l[0] -= p[0];
       l[1] -= p[1];
       l[2] -= p[2];
-      const float inv = 1.0f / std::sqrt(l[0] * l[0] + l[1] * l[1] + l[2] * l[2] + 1e-12f);
-      l[0] *= inv;
-      l[1] *= inv;
-      l[2] *= inv;
     }
     if (l[axis] * sign <= 0.0f) continue;  // light behind the face
-    const float h[3] = {l[0] - d[0], l[1] - d[1], l[2] - d[2]};
-    const float hn = h[axis] * sign;
-    if (hn <= 0.0f) continue;
-    float c2 = hn * hn / (h[0] * h[0] + h[1] * h[1] + h[2] * h[2]);
-    if (c2 < 0.9f) continue;  // cos < 0.949: cos^128 < 1.2e-3
-    for (int k = 0; k < 6; ++k) c2 *= c2;  // (cos^2)^64
+    const float rl = r[0] * l[0] + r[1] * l[1] + r[2] * l[2];
+    if (rl <= 0.0f) continue;
+    const float ll = l[0] * l[0] + l[1] * l[1] + l[2] * l[2];
+    if (rl * rl < 0.65f * ll) continue;  // cos < 0.806: cos^32 < 1e-3
+    float c2 = rl * rl / ll;
+    for (int k = 0; k < 4; ++k) c2 *= c2;  // (cos^2)^16
     sum += c2;
   }
   return gain * L.intensity * sum;

@@ -150,7 +150,7 @@ std::unique_ptr<World> plainRoom() {
   return w;
 }
 
-TEST(Specular, IsBlinnPhongWithShininess128) {
+TEST(Specular, IsPhongWithExponent32) {
   SpecularLights L;
   L.lights.emplace_back(3.0f, 0.0f, 2.0f, 1.0f);
   // Seen from (0, 0, 2) the mirror point of the light in the floor is (1.5, 0, 0).
@@ -158,14 +158,15 @@ TEST(Specular, IsBlinnPhongWithShininess128) {
   Eigen::Vector3f d(1.5f, 0.0f, -2.0f);
   d.normalize();
   EXPECT_NEAR(specularRadiance(L, p, 2, d.data(), 0.5f), 0.5 * 1.5, 1e-5);
-  // Off the mirror point: k_s s I (n.h)^128.
+  // Off the mirror point: k_s s I (r.l)^32, r the view ray mirrored at the floor.
   const float q[3] = {1.3f, 0.1f, 0.0f};
   Eigen::Vector3d dq = Eigen::Vector3d(1.3, 0.1, -2.0).normalized();
   const Eigen::Vector3d l = (Eigen::Vector3d(3, 0, 2) - Eigen::Vector3d(1.3, 0.1, 0)).normalized();
-  const double nh = (l - dq).normalized().z();
+  const double rl = Eigen::Vector3d(dq.x(), dq.y(), -dq.z()).dot(l);
   const Eigen::Vector3f dqf = dq.cast<float>();
-  EXPECT_NEAR(specularRadiance(L, q, 2, dqf.data(), 1.0f), 1.5 * std::pow(nh, 128), 1e-4);
-  EXPECT_GT(std::pow(nh, 128), 0.01);
+  EXPECT_NEAR(specularRadiance(L, q, 2, dqf.data(), 1.0f), 1.5 * std::pow(rl, 32), 1e-4);
+  EXPECT_GT(std::pow(rl, 32), 0.01);
+  EXPECT_LT(std::pow(rl, 32), 0.99);
   // A light under the floor lights nothing.
   SpecularLights below;
   below.lights.emplace_back(3.0f, 0.0f, -2.0f, 1.0f);
