@@ -12,9 +12,10 @@
 namespace gvio::sim {
 namespace {
 
-const char* const kNames[] = {"blur",       "illumination", "flicker",      "exposure",
-                              "lowlight",   "dynamic",      "occlusion",    "lowtexture",
-                              "vignette",   "autoexposure", "specular",     "repetitive",
+const char* const kNames[] = {"blur",     "illumination", "flicker",   "exposure",
+                              "lowlight", "dynamic",      "occlusion", "lowtexture",
+                              // photometric.hpp, photo_texture.hpp
+                              "vignette", "autoexposure", "specular",  "repetitive",
                               "textureless"};
 
 bool parseDouble(const std::string& s, double* out) {

@@ -92,9 +92,9 @@ class DegradationModel {
   void buildPhotometric(int width, int height, World* world);
   cv::Mat vignetteFor(int cam, double s) const;
   SpecularLights lights_;
-  double vignette_s_ = 0.0;          // strength of the cached maps
-  cv::Mat vignette_[2];              // CV_32F, at vignette_s_
-  std::vector<float> exposure_[2];   // per frame (empty: 1)
+  double vignette_s_ = 0.0;         // strength of the cached maps
+  cv::Mat vignette_[2];             // CV_32F, at vignette_s_
+  std::vector<float> exposure_[2];  // per frame (empty: 1)
 };
 
 }  // namespace gvio::sim

@@ -65,8 +65,7 @@ TEST(PhotoTextures, EveryStaticFaceGetsAPhotoChosenBySeed) {
   // Seed-dependent choice: the photos decoded differ in order/content.
   bool differs = false;
   for (size_t k = 0; k < ta.size(); ++k)
-    differs |= cv::norm(a.textures[ta[k]].levels[0], c.textures[tc[k]].levels[0],
-                        cv::NORM_INF) > 0;
+    differs |= cv::norm(a.textures[ta[k]].levels[0], c.textures[tc[k]].levels[0], cv::NORM_INF) > 0;
   EXPECT_TRUE(differs);
 }
 

@@ -18,8 +18,9 @@ VignetteLens vignetteLens(int cam) {
 double vignetteFactor(const VignetteLens& lens, double s, int width, int height, double x,
                       double y) {
   const double cx = 0.5 * (width - 1) + lens.dx, cy = 0.5 * (height - 1) + lens.dy;
-  const double r2 = ((x - cx) * (x - cx) + (y - cy) * (y - cy)) /
-                    (0.25 * (static_cast<double>(width) * width + static_cast<double>(height) * height));
+  const double r2 =
+      ((x - cx) * (x - cx) + (y - cy) * (y - cy)) /
+      (0.25 * (static_cast<double>(width) * width + static_cast<double>(height) * height));
   const double q = 1.0 + lens.a * s * r2;
   return 1.0 / (q * q);
 }
@@ -36,8 +37,8 @@ cv::Mat vignetteMap(const VignetteLens& lens, double s, int width, int height) {
 
 AutoExposureParams autoExposureParams(double s, int cam, uint64_t seed) {
   AutoExposureParams p;
-  p.step_db = 1.0 + 2.0 * s;
-  p.dead_band_db = 0.75 * p.step_db;
+  p.step_db = 1.0 + 3.0 * s;
+  p.dead_band_db = 0.6 * p.step_db;
   p.max_steps = 2;
   p.period = 1 + static_cast<int>(std::lround(3.0 * s));
   p.target_dn = 100.0 * (cam == 1 ? 1.0 + 0.08 * s : 1.0);
@@ -117,6 +118,7 @@ namespace {
 // Radiance at the centres of the pixels (x, y) = (step/2 + i step, step/2 + j step), shaded
 // as the renderer shades them, with the footprint of a whole metering cell (so the mip level
 // averages over the cell); times the per-pixel factor `dn_scale` (gain x vignetting x 255).
+// Centre-weighted: a sample in the central half of the image (in x and in y) is stored 3 times.
 void meterFrame(const Renderer& r, int cam, const SE3& T_w_c, const FrameScene& scene, int step,
                 const cv::Mat& dn_scale, std::vector<float>* dn) {
   const CameraRays& R = r.rays(cam);
@@ -128,8 +130,8 @@ void meterFrame(const Renderer& r, int cam, const SE3& T_w_c, const FrameScene& 
     for (int x = step / 2; x < R.width; x += step) {
       const size_t i = static_cast<size_t>(y) * R.width + x;
       if (!R.valid[i]) continue;
-      const Eigen::Vector3f d = Rwc * Eigen::Vector3f(R.centres[i * 3], R.centres[i * 3 + 1],
-                                                      R.centres[i * 3 + 2]);
+      const Eigen::Vector3f d =
+          Rwc * Eigen::Vector3f(R.centres[i * 3], R.centres[i * 3 + 1], R.centres[i * 3 + 2]);
       const RayHit h = w.intersect(o, d, 1e4f, scene.dynamic);
       float rad;
       if (h.surface < 0) {
@@ -146,7 +148,9 @@ void meterFrame(const Renderer& r, int cam, const SE3& T_w_c, const FrameScene& 
                                   scene.specular_gain * t.gloss);
         }
       }
-      dn->push_back(rad * dn_scale.at<float>(y, x));
+      const bool centre = 4 * x >= R.width && 4 * x < 3 * R.width && 4 * y >= R.height &&
+                          4 * y < 3 * R.height;
+      dn->insert(dn->end(), centre ? 3 : 1, rad * dn_scale.at<float>(y, x));
     }
   }
 }
@@ -183,8 +187,8 @@ void DegradationModel::runAutoExposure(const Renderer& renderer, const SplineTra
       scene.specular_gain = static_cast<float>(weight("specular", t));
       const double v = weight("vignette", t);
       const cv::Mat vig = v > 0.0 ? vignetteFor(c, v) : cv::Mat(h, w, CV_32F, cv::Scalar(1.0f));
-      meterFrame(renderer, c, T_w_c, scene, step, vig * (255.0 * baseGain(c, static_cast<int>(k), t)),
-                 &dn);
+      meterFrame(renderer, c, T_w_c, scene, step,
+                 vig * (255.0 * baseGain(c, static_cast<int>(k), t)), &dn);
       ae.update(static_cast<int>(k), meteredMean(dn, exposure_[c][k]));
     }
   }

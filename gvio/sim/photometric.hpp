@@ -39,7 +39,7 @@ struct AutoExposureParams {
   int phase = 0;
   double min_exposure = 1.0 / 16.0, max_exposure = 16.0;
 };
-// At strength s for camera `cam`: step 1 + 2 s dB, dead band 0.75 steps, at most 2 steps per
+// At strength s for camera `cam`: step 1 + 3 s dB, dead band 0.6 steps, at most 2 steps per
 // update, period 1 + round(3 s) frames; target 100 DN (cam0) and 100 (1 + 0.08 s) DN (cam1,
 // unit-to-unit difference); cam0's phase is drawn from the seed in [0, period), cam1's is
 // half a period later, so the two cameras step at different frames.
@@ -60,7 +60,8 @@ class AutoExposure {
 };
 
 // The metered mean of a frame: mean over the samples of min(255, exposure * dn_i) (what the
-// 8-bit image shows, saturation included; dn_i = 255 x gain x vignetting x radiance).
+// 8-bit image shows, saturation included; dn_i = 255 x gain x vignetting x radiance; the
+// central samples are repeated: centre-weighted metering).
 double meteredMean(const std::vector<float>& dn, double exposure);
 
 // ---- Specular highlights (Phong): on a surface with gloss k_s (Texture::gloss), each light j

@@ -59,32 +59,36 @@ TEST(Vignette, FinishedPixelsAreTheRadianceTimesTheFalloff) {
 
 TEST(AutoExposure, StepResponseHasTheDocumentedLagAndSteps) {
   const AutoExposureParams p = autoExposureParams(1.0, 0, 7);
-  EXPECT_EQ(p.step_db, 3.0);
+  EXPECT_EQ(p.step_db, 4.0);
   EXPECT_EQ(p.period, 4);
-  EXPECT_EQ(p.dead_band_db, 2.25);
+  EXPECT_DOUBLE_EQ(p.dead_band_db, 2.4);
   AutoExposure ae(p);
-  // The scene is twice as bright as the target: -6.02 dB, two 3 dB steps at the first update.
+  // The scene is twice as bright as the target: -6.02 dB = -1.5 steps, rounded to two 4 dB
+  // steps at the first update (it overshoots to -1.98 dB, inside the 2.4 dB band).
   const double scene_dn = 2.0 * p.target_dn;
   std::vector<double> e;
   for (int k = 0; k < 16; ++k) {
     e.push_back(ae.exposure());
     ae.update(k, scene_dn * ae.exposure());
   }
-  const double two_steps = std::pow(10.0, -6.0 / 20.0);
+  const double two_steps = std::pow(10.0, -8.0 / 20.0);
   for (int k = 0; k < 16; ++k) {
     // Metered on frame `phase`, applied from the next frame; then inside the dead band.
     EXPECT_DOUBLE_EQ(e[k], k <= p.phase ? 1.0 : two_steps) << k;
   }
-  // Four times too dark: +12 dB, at most 2 steps (6 dB) per update, every 4 frames.
+  // Four times too dark: +12 dB, at most 2 steps (8 dB) per update, every 4 frames: +8 dB,
+  // then +4 dB (4.04 dB left), then inside the band (0.04 dB).
   AutoExposure dark(p);
   std::vector<double> d;
   for (int k = 0; k < 24; ++k) {
     d.push_back(dark.exposure());
     dark.update(k, 0.25 * p.target_dn * dark.exposure());
   }
-  EXPECT_DOUBLE_EQ(d[p.phase + 1], std::pow(10.0, 6.0 / 20.0));
+  EXPECT_DOUBLE_EQ(d[p.phase], 1.0);
+  EXPECT_DOUBLE_EQ(d[p.phase + 1], std::pow(10.0, 8.0 / 20.0));
+  EXPECT_DOUBLE_EQ(d[p.phase + 4], std::pow(10.0, 8.0 / 20.0));
   EXPECT_DOUBLE_EQ(d[p.phase + 5], std::pow(10.0, 12.0 / 20.0));
-  EXPECT_DOUBLE_EQ(d[23], std::pow(10.0, 12.0 / 20.0));  // 0.25 * 3.98 = 0.998: in the band
+  EXPECT_DOUBLE_EQ(d[23], std::pow(10.0, 12.0 / 20.0));
   // The right camera updates half a period later; at s = 0 every frame in 1 dB steps.
   EXPECT_EQ(autoExposureParams(1.0, 1, 7).phase, (p.phase + 2) % 4);
   EXPECT_EQ(autoExposureParams(0.0, 0, 7).period, 1);
@@ -97,36 +101,36 @@ TEST(AutoExposure, LeftAndRightStepAtDifferentFramesAlongAPath) {
   const RigCalibration rig = eurocRig();
   const uint64_t seed = 4;
   const SplineTrajectory traj =
-      makeTrajectory(MotionPreset::kFast, seed, 10.0, sceneFlightBox(SceneKind::kRoom, seed), 0.5);
+      makeTrajectory(MotionPreset::kFast, seed, 20.0, sceneFlightBox(SceneKind::kRoom, seed), 0.5);
   std::vector<Vec3> path;
-  for (double t = 0; t < 10.3; t += 0.1) path.push_back(traj.pose(t).translation());
+  for (double t = 0; t < 20.3; t += 0.1) path.push_back(traj.pose(t).translation());
   World world = makeWorld(SceneKind::kRoom, seed, path);
   SensorNoise n;
   DegradationModel m(parseDegradations("autoexposure:1,illumination:1"), seed, traj,
-                     rig.stereo.T_b_c(0), 10.0, 752, 480, n, &world);
+                     rig.stereo.T_b_c(0), 20.0, 752, 480, n, &world);
   world.finalize();
   const Renderer r(world, rig.stereo, 1);
   std::vector<double> times;
-  for (int k = 0; k < 200; ++k) times.push_back(0.05 * k);
+  for (int k = 0; k < 400; ++k) times.push_back(0.05 * k);
   m.runAutoExposure(r, traj, rig.stereo, times);
   std::set<int> changed[2];
   int big = 0;
   for (int c = 0; c < 2; ++c) {
     const AutoExposureParams p = autoExposureParams(1.0, c, seed);
-    for (int k = 1; k < 200; ++k) {
+    for (int k = 1; k < 400; ++k) {
       const double ratio_db = 20.0 * std::log10(m.exposure(c, k) / m.exposure(c, k - 1));
       if (std::abs(ratio_db) < 1e-6) continue;
       changed[c].insert(k);
-      // Whole 3 dB steps, at most two, only right after an update frame.
-      EXPECT_NEAR(std::abs(ratio_db), std::abs(ratio_db) > 4.5 ? 6.0 : 3.0, 1e-4) << k;
+      // Whole 4 dB steps, at most two, only right after an update frame.
+      EXPECT_NEAR(std::abs(ratio_db), std::abs(ratio_db) > 6.0 ? 8.0 : 4.0, 1e-4) << k;
       EXPECT_EQ((k - 1 - p.phase) % p.period, 0) << k;
-      big += std::abs(ratio_db) > 4.5;
+      big += std::abs(ratio_db) > 6.0;
       // The image gain jumps by the same factor (the other gains are smooth).
       const double g = m.gain(c, k, times[k]) / m.gain(c, k - 1, times[k - 1]);
       EXPECT_NEAR(20.0 * std::log10(g), ratio_db, 0.5) << k;
     }
   }
-  std::printf("[ measured ] exposure changes: left %zu, right %zu frames, %d of 2x\n",
+  std::printf("[ measured ] exposure changes: left %zu, right %zu frames, %d of 2.5x\n",
               changed[0].size(), changed[1].size(), big);
   EXPECT_GE(changed[0].size(), 3u);
   EXPECT_GE(changed[1].size(), 3u);

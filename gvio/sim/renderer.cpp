@@ -197,8 +197,8 @@ void Renderer::render(int cam, const SE3& T_w_c, const FrameScene& scene, cv::Ma
     if (depth) depth->create(R.height, R.width, CV_32F);
   }
   const bool spec = scene.specular && scene.specular_gain > 0.0f && !scene.specular->lights.empty();
-  RenderCtx ctx{R,        world_, {}, {}, scene.texture_contrast, spec ? scene.specular : nullptr,
-                scene.specular_gain};
+  RenderCtx ctx{R, world_, {}, {}, scene.texture_contrast, nullptr, scene.specular_gain};
+  if (spec) ctx.specular = scene.specular;
   const Eigen::Matrix3f Rwc = T_w_c.rotation().cast<float>();
   for (int r = 0; r < 3; ++r)  // plain floats in the hot loop
     for (int c = 0; c < 3; ++c) ctx.M[3 * r + c] = Rwc(r, c);
