@@ -12,10 +12,13 @@
 namespace gvio::sim {
 namespace {
 
-const char* const kNames[] = {"blur",       "illumination", "flicker",      "exposure",
-                              "lowlight",   "dynamic",      "occlusion",    "lowtexture",
-                              "vignette",   "autoexposure", "specular",     "repetitive",
-                              "textureless", "nearobjects"};
+const char* const kNames[] = {"blur",     "illumination", "flicker",   "exposure",
+                              "lowlight", "dynamic",      "occlusion", "lowtexture",
+                              // photometric.hpp, photo_texture.hpp
+                              "vignette", "autoexposure", "specular",  "repetitive",
+                              "textureless",
+                              // dynamic_bodies.hpp
+                              "nearobjects"};
 
 bool parseDouble(const std::string& s, double* out) {
   if (s.empty()) return false;
