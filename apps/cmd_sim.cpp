@@ -34,7 +34,7 @@ void addSim(CLI::App& app, ExitCode* rc) {
                   "Use this dataset's real IMU (with --trajectory of the same sequence)");
   cmd->add_option("--degrade", args->degrade,
                   "name[:strength][@t0-t1],... names: blur illumination flicker exposure "
-                  "lowlight dynamic occlusion lowtexture");
+                  "lowlight dynamic occlusion lowtexture nearobjects");
   cmd->add_flag("--noise-free", args->o.noise_free, "No IMU or image noise, zero biases");
   cmd->add_flag("--truth", args->o.truth, "Also write per-frame depth (mav0/truth/depth)");
   cmd->add_option("--standstill", args->o.standstill_s, "Seconds standing still at the start")

@@ -203,6 +203,8 @@ TEST(Simulate, SameSeedGivesByteIdenticalOutput) {
   o.standstill_s = 0.05;
   o.truth = true;
   o.degradations = parseDegradations("flicker,occlusion:0.8,dynamic:1,blur:0.2,lowlight:0.3");
+  o.imu_error_level = 1.0;
+  o.trigger_offset_s = 0.003;
   const fs::path a = tmpDir("seed_a"), b = tmpDir("seed_b");
   o.out_dir = a.string();
   o.threads = 2;
