@@ -1,6 +1,7 @@
 // `gvio sim`: a synthetic stereo-inertial sequence in EuRoC's layout (docs/simulator.md), or
 // as a VIODE-style ROS 1 bag (--format rosbag).
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <memory>
@@ -19,6 +20,7 @@ void addSim(CLI::App& app, ExitCode* rc) {
     std::string scene = "room", motion = "medium", degrade;
     std::string format = "asl", compression = "none";
     std::string imu_error_terms = "scale,misalignment,gsensitivity,steps";
+    std::string extrinsics_error;
   };
   auto args = std::make_shared<Args>();
   cmd->add_option("--out", args->o.out_dir, "Output folder (gets mav0/ and README.md)")->required();
@@ -51,6 +53,9 @@ void addSim(CLI::App& app, ExitCode* rc) {
                   "IMU scale/misalignment/g-sensitivity/bias-step level in [0,1] (1: poor "
                   "consumer MEMS; docs/simulator.md)")
       ->capture_default_str();
+  cmd->add_option("--extrinsics-error", args->extrinsics_error,
+                  "DEG,M: sensor.yaml's camera-IMU extrinsics off by DEG degrees and M metres "
+                  "(random axis and direction; left-right exact; images use the true rig)");
   cmd->add_option("--imu-error-terms", args->imu_error_terms,
                   "Terms --imu-errors draws: scale,misalignment,gsensitivity,steps")
       ->capture_default_str();
@@ -68,6 +73,18 @@ void addSim(CLI::App& app, ExitCode* rc) {
     o.motion = sim::parseMotionPreset(args->motion);
     o.degradations = sim::parseDegradations(args->degrade);
     o.imu_error_terms = sim::parseImuErrorTerms(args->imu_error_terms);
+    if (!args->extrinsics_error.empty()) {
+      const std::string& e = args->extrinsics_error;
+      const size_t comma = e.find(',');
+      char *end_deg = nullptr, *end_m = nullptr;
+      if (comma != std::string::npos) {
+        o.extrinsics_error_deg = std::strtod(e.c_str(), &end_deg);
+        o.extrinsics_error_m = std::strtod(e.c_str() + comma + 1, &end_m);
+      }
+      if (comma == std::string::npos || comma == 0 || comma + 1 == e.size() ||
+          end_deg != e.c_str() + comma || *end_m != '\0')
+        throw std::invalid_argument("--extrinsics-error '" + e + "': expected DEG,M (e.g. 2,0.02)");
+    }
     namespace fs = std::filesystem;
     const bool bag = args->format == "rosbag";
     if (bag && !rosbagSupported())

@@ -17,6 +17,7 @@
 #include "gvio/io/trajectory_io.hpp"
 #include "gvio/sim/imu_synth.hpp"
 #include "gvio/sim/renderer.hpp"
+#include "gvio/sim/rng.hpp"
 #include "gvio/sim/truth.hpp"
 
 namespace gvio::sim {
@@ -40,6 +41,16 @@ std::vector<ImuSample> readImuCsv(const std::string& path) {
     out.push_back(s);
   }
   return out;
+}
+
+SE3 extrinsicsError(const SimOptions& o) {
+  Rng rng = Rng::derive(o.seed, 0x65787472ULL);
+  auto unit = [&rng] {
+    const Vec3 v(rng.normal(), rng.normal(), rng.normal());
+    return Vec3(v.normalized());
+  };
+  const Vec3 axis = unit(), dir = unit();
+  return SE3(so3::exp(o.extrinsics_error_deg * M_PI / 180.0 * axis), o.extrinsics_error_m * dir);
 }
 
 namespace {
@@ -122,6 +133,8 @@ void writeReadme(const fs::path& dir, const SimOptions& o, const World& world,
     << " s (t_imu = t_cam + offset, Kalibr's timeshift_cam_imu; not in sensor.yaml) |\n"
     << "| cam1 trigger offset | " << o.trigger_offset_s
     << " s (cam1 exposes this much after cam0, stamped as cam0) |\n"
+    << "| extrinsics error | " << o.extrinsics_error_deg << " deg, " << o.extrinsics_error_m
+    << " m (cam0/cam1 sensor.yaml T_BS; true values in mav0/truth/calibration.yaml) |\n"
     << "| IMU errors | level " << o.imu_error_level << " (" << toString(o.imu_error_terms)
     << "; values in mav0/truth/calibration.yaml) |\n"
     << "| truth | " << (o.truth ? "mav0/truth/depth/<ns>.bin (cam0 z, GVD1 format)" : "no")
@@ -270,12 +283,33 @@ void checkTimingOptions(const SimOptions& o) {
     throw std::invalid_argument("--trigger-offset: must be within [-0.1, 0.1] s");
   if (!(o.imu_error_level >= 0.0 && o.imu_error_level <= 1.0))
     throw std::invalid_argument("--imu-errors: level must be in [0, 1]");
+  if (!(o.extrinsics_error_deg >= 0.0 && o.extrinsics_error_deg <= 30.0 &&
+        o.extrinsics_error_m >= 0.0 && o.extrinsics_error_m <= 1.0))
+    throw std::invalid_argument("--extrinsics-error: DEG in [0, 30], M in [0, 1]");
   if (o.imu_error_level > 0.0 && !o.imu_from.empty())
     throw std::invalid_argument("--imu-errors: not with --imu-from (the real IMU is used)");
 }
 
 // What the estimator is not told (sensor.yaml stays nominal): mav0/truth/calibration.yaml.
-void writeTruthCalibration(const fs::path& mav0, const SimOptions& o, const ImuErrors& errors) {
+// The calibration written to sensor.yaml (the true rig, or with --extrinsics-error).
+RigCalibration toldRig(const RigCalibration& rig, const SimOptions& o) {
+  const SE3 dT = extrinsicsError(o);
+  RigCalibration told = rig;
+  told.stereo =
+      StereoCalibration(rig.stereo.cameraPtr(0), rig.stereo.cameraPtr(1), dT * rig.stereo.T_b_c(0),
+                        dT * rig.stereo.T_b_c(1), rig.stereo.rate_hz());
+  return told;
+}
+
+void writeMatrix(std::ostream& y, const char* key, const SE3& T) {
+  const Mat4 m = T.matrix();
+  y << key << ": [";
+  for (int i = 0; i < 16; ++i) y << (i ? ", " : "") << m(i / 4, i % 4);
+  y << "]\n";
+}
+
+void writeTruthCalibration(const fs::path& mav0, const SimOptions& o, const ImuErrors& errors,
+                           const StereoCalibration& rig) {
   fs::create_directories(mav0 / "truth");
   std::ofstream y = openOut(mav0 / "truth" / "calibration.yaml");
   y << std::setprecision(12)
@@ -285,7 +319,15 @@ void writeTruthCalibration(const fs::path& mav0, const SimOptions& o, const ImuE
     << "timeshift_cam_imu: " << o.time_offset_s << "\n"
     << "# cam1 exposes this many seconds after cam0; both carry cam0's stamp.\n"
     << "trigger_offset_cam1: " << o.trigger_offset_s << "\n"
-    << errors.yaml();
+    << "# The true camera-to-body transforms (row-major 4x4); sensor.yaml holds\n"
+    << "# extrinsics_error_T * T_BS_true (rotation extrinsics_error_deg, translation _m).\n"
+    << "extrinsics_error_deg: " << o.extrinsics_error_deg << "\n"
+    << "extrinsics_error_m: " << o.extrinsics_error_m << "\n";
+  y << std::setprecision(17);
+  writeMatrix(y, "extrinsics_error_T", extrinsicsError(o));
+  writeMatrix(y, "T_BS_cam0_true", rig.T_b_c(0));
+  writeMatrix(y, "T_BS_cam1_true", rig.T_b_c(1));
+  y << errors.yaml();
 }
 
 }  // namespace
@@ -361,8 +403,8 @@ SimSummary simulate(const SimOptions& o) {
   }
   writeImuCsv(mav0 / "imu0" / "data.csv", imu.samples);
   writeEurocGroundTruth((mav0 / "state_groundtruth_estimate0" / "data.csv").string(), gt);
-  writeStaticYamls(mav0, rig);
-  writeTruthCalibration(mav0, o, imu_errors);
+  writeStaticYamls(mav0, toldRig(rig, o));
+  writeTruthCalibration(mav0, o, imu_errors, rig.stereo);
   sum.frames = n_frames;
   sum.imu_samples = imu.samples.size();
   writeReadme(dir, o, world, sum.motion, n_frames, imu.samples.size(), rig);

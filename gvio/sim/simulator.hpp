@@ -53,7 +53,16 @@ struct SimOptions {
   // Deterministic IMU errors (imu_errors.hpp), level in [0, 1]; 0: the ideal sensor model.
   double imu_error_level = 0.0;
   ImuErrorTerms imu_error_terms;
+  // Camera-IMU extrinsics error (--extrinsics-error DEG,M): cam0/cam1 sensor.yaml get
+  // T_BS = dT * T_b_c with dT a rotation of extrinsics_error_deg about a random axis and a
+  // translation of extrinsics_error_m in a random direction (the left-right extrinsics stay
+  // exact). Images are rendered with the true rig (mav0/truth/calibration.yaml).
+  double extrinsics_error_deg = 0.0;
+  double extrinsics_error_m = 0.0;
 };
+
+// The perturbation dT of SimOptions::extrinsics_error_* for a seed (identity when both are 0).
+SE3 extrinsicsError(const SimOptions& options);
 
 struct SimSummary {
   int frames = 0;

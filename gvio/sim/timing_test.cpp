@@ -145,6 +145,35 @@ TEST(TriggerOffset, RightCameraExposesLaterUnderTheLeftStamp) {
   fs::remove_all(r.out_dir);
 }
 
+TEST(ExtrinsicsError, SensorYamlIsOffByTheDrawnRigidMotionAndImagesUseTheTrueRig) {
+  const Reference& ref = reference();
+  SimOptions o = baseOptions("extrinsics");
+  o.extrinsics_error_deg = 2.0;
+  o.extrinsics_error_m = 0.02;
+  simulate(o);
+  const fs::path mav0 = fs::path(o.out_dir) / "mav0";
+  for (TimeNs t : stamps(ref.mav0(), 0))
+    for (int c = 0; c < 2; ++c) ASSERT_EQ(image(mav0, c, t), image(ref.mav0(), c, t)) << t;
+  EXPECT_EQ(slurp(mav0 / "imu0/data.csv"), slurp(ref.mav0() / "imu0/data.csv"));
+  SE3 T0, T1;
+  readEurocCameraYaml((mav0 / "cam0/sensor.yaml").string(), &T0);
+  readEurocCameraYaml((mav0 / "cam1/sensor.yaml").string(), &T1);
+  const StereoCalibration truth = eurocRig().stereo;
+  const SE3 d0 = T0 * truth.T_b_c(0).inverse(), d1 = T1 * truth.T_b_c(1).inverse();
+  // The same rigid error on both cameras: 2 deg and 2 cm, left-right exact.
+  EXPECT_NEAR(Eigen::AngleAxisd(d0.rotation()).angle() * 180.0 / M_PI, 2.0, 1e-6);
+  EXPECT_NEAR(d0.translation().norm(), 0.02, 1e-6);
+  EXPECT_LT((d0.matrix() - d1.matrix()).norm(), 1e-6);
+  EXPECT_LT((d0.matrix() - extrinsicsError(o).matrix()).norm(), 1e-6);
+  EXPECT_LT(((T1.inverse() * T0).matrix() - truth.T_c1_c0().matrix()).norm(), 1e-6);
+  EXPECT_NE(slurp(mav0 / "truth/calibration.yaml").find("extrinsics_error_deg: 2\n"),
+            std::string::npos);
+  EurocReader reader(o.out_dir);
+  EXPECT_TRUE(reader.warnings().empty());
+  EXPECT_LT((reader.calibration().stereo.T_b_c(0).matrix() - T0.matrix()).norm(), 1e-12);
+  fs::remove_all(o.out_dir);
+}
+
 TEST(TimeOffset, RejectsOffsetsOutOfRange) {
   SimOptions o = baseOptions("bad");
   o.time_offset_s = 1.5;
@@ -154,6 +183,9 @@ TEST(TimeOffset, RejectsOffsetsOutOfRange) {
   EXPECT_THROW(simulate(o), std::invalid_argument);
   o.trigger_offset_s = 0.0;
   o.imu_error_level = 1.5;
+  EXPECT_THROW(simulate(o), std::invalid_argument);
+  o.imu_error_level = 0.0;
+  o.extrinsics_error_deg = -1.0;
   EXPECT_THROW(simulate(o), std::invalid_argument);
 }
 
