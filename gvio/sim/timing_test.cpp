@@ -174,7 +174,7 @@ TEST(ExtrinsicsError, SensorYamlIsOffByTheDrawnRigidMotionAndImagesUseTheTrueRig
   fs::remove_all(o.out_dir);
 }
 
-TEST(TimeOffset, RejectsOffsetsOutOfRange) {
+TEST(TimingOptions, RejectOutOfRangeValues) {
   SimOptions o = baseOptions("bad");
   o.time_offset_s = 1.5;
   EXPECT_THROW(simulate(o), std::invalid_argument);
