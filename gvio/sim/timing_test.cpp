@@ -113,13 +113,13 @@ TEST(TimeOffset, StampsAreTheExposureTimeMinusTheOffsetAndTheImagesDoNotMove) {
 }
 
 TEST(TriggerOffset, RightCameraExposesLaterUnderTheLeftStamp) {
-  const Reference& ref = reference();
-  const std::vector<TimeNs> ref_stamps = stamps(ref.mav0(), 0);
   SimOptions o = baseOptions("trigger");
   o.noise_free = true;  // image noise is drawn per frame: compare the noise-free renders
   SimOptions r = o;
   r.out_dir = tmpDir("trigger_ref").string();
   simulate(r);
+  const std::vector<TimeNs> ref_stamps = stamps(fs::path(r.out_dir) / "mav0", 0);
+  ASSERT_EQ(ref_stamps.size(), 9u);
   o.trigger_offset_s = 0.05;  // one frame period: cam1 of frame k = cam1 of frame k + 1 without
   o.time_offset_s = -0.031;   // and a negative camera-IMU offset at the same time
   simulate(o);
