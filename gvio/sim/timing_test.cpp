@@ -5,12 +5,16 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <opencv2/imgcodecs.hpp>
 #include <sstream>
 
 #include "gvio/io/euroc_reader.hpp"
+#include "gvio/io/trajectory_io.hpp"
 #include "gvio/sim/simulator.hpp"
+#include "gvio/sim/truth.hpp"
 
 namespace gvio::sim {
 namespace {
@@ -48,7 +52,7 @@ SimOptions baseOptions(const std::string& name) {
   o.out_dir = tmpDir(name).string();
   o.seed = 5;
   o.duration_s = 0.4;
-  o.standstill_s = 0.1;
+  o.standstill_s = 0.0;  // moving from the first frame
   o.motion = MotionPreset::kFast;
   o.supersample = 1;
   o.truth = true;  // depth truth follows the images' names
@@ -69,6 +73,55 @@ const Reference& reference() {
 
 std::string image(const fs::path& mav0, int cam, TimeNs stamp) {
   return slurp(mav0 / ("cam" + std::to_string(cam)) / "data" / (std::to_string(stamp) + ".png"));
+}
+
+// cam0 pose of the ground truth at time t (linear / slerp between its 200 Hz rows).
+SE3 cameraPoseAt(const std::vector<GroundTruthState>& gt, TimeNs t) {
+  size_t i = 1;
+  while (i + 1 < gt.size() && gt[i].t < t) ++i;
+  const double a =
+      static_cast<double>(t - gt[i - 1].t) / static_cast<double>(gt[i].t - gt[i - 1].t);
+  const Quat q = gt[i - 1].T_w_b.so3().slerp(a, gt[i].T_w_b.so3());
+  const Vec3 p = (1 - a) * gt[i - 1].T_w_b.translation() + a * gt[i].T_w_b.translation();
+  return SE3(q, p) * eurocRig().stereo.T_b_c(0);
+}
+
+// The depth truth of image a (in mav0_a) maps its pixels into image b (in mav0_b) under the
+// poses T_a, T_b. Returns the median distance (px) from each predicted position to the best
+// matching 7x7 patch of b within +-5 px (a small block matcher), over *n textured points.
+double medianMatchShift(const fs::path& mav0_a, TimeNs a, const fs::path& mav0_b, TimeNs b,
+                        const SE3& T_a, const SE3& T_b, int* n) {
+  auto path = [](const fs::path& mav0, const char* dir, TimeNs t, const char* ext) {
+    return (mav0 / dir / (std::to_string(t) + ext)).string();
+  };
+  const cv::Mat da = readDepthImage(path(mav0_a, "truth/depth", a, ".bin"));
+  const cv::Mat ia = cv::imread(path(mav0_a, "cam0/data", a, ".png"), cv::IMREAD_GRAYSCALE);
+  const cv::Mat ib = cv::imread(path(mav0_b, "cam0/data", b, ".png"), cv::IMREAD_GRAYSCALE);
+  std::vector<double> shifts;
+  for (int y = 20; y < 460; y += 23)
+    for (int x = 20; x < 732; x += 29) {
+      Vec2 uv;
+      if (!trueTemporalMatch(da, Vec2(x, y), T_a, T_b, eurocRig().stereo.camera(0), &uv)) continue;
+      const int xb = static_cast<int>(std::lround(uv.x())),
+                yb = static_cast<int>(std::lround(uv.y()));
+      if (xb < 8 || yb < 8 || xb > 743 || yb > 471) continue;
+      const cv::Mat pa = ia(cv::Rect(x - 3, y - 3, 7, 7));
+      cv::Scalar mean, sd;
+      cv::meanStdDev(pa, mean, sd);
+      if (sd[0] < 10.0) continue;  // too plain for block matching
+      double best = 1e30;
+      Vec2 shift = Vec2::Zero();
+      for (int dy = -5; dy <= 5; ++dy)
+        for (int dx = -5; dx <= 5; ++dx) {
+          const double d = cv::norm(pa, ib(cv::Rect(xb + dx - 3, yb + dy - 3, 7, 7)), cv::NORM_L1);
+          if (d < best) best = d, shift = Vec2(dx, dy) + Vec2(xb, yb) - uv;
+        }
+      shifts.push_back(shift.norm());
+    }
+  *n = static_cast<int>(shifts.size());
+  if (shifts.empty()) return 1e9;
+  std::nth_element(shifts.begin(), shifts.begin() + shifts.size() / 2, shifts.end());
+  return shifts[shifts.size() / 2];
 }
 
 TEST(TimeOffset, StampsAreTheExposureTimeMinusTheOffsetAndTheImagesDoNotMove) {
@@ -94,6 +147,25 @@ TEST(TimeOffset, StampsAreTheExposureTimeMinusTheOffsetAndTheImagesDoNotMove) {
     EXPECT_EQ(slurp(mav0 / depth),
               slurp(ref.mav0() / ("truth/depth/" + std::to_string(exposure) + ".bin")));
   }
+  // Directly: the ground truth at stamp + offset is the pose the image was rendered from, not
+  // the one at the stamp: the depth truth of image a maps it onto an image b of the reference
+  // run (rendered at its stamp, Simulate.TrueTemporalMatchesFollowTheGroundTruthMotion) under
+  // that pose only.
+  const auto gt = readEurocGroundTruth((mav0 / "state_groundtruth_estimate0/data.csv").string());
+  const TimeNs a = st[5], b = ref_stamps[8], S = 23700000;
+  const SE3 T_b = cameraPoseAt(gt, b);
+  int n_true, n_stamp;
+  const double at_true =
+      medianMatchShift(mav0, a, ref.mav0(), b, cameraPoseAt(gt, a + S), T_b, &n_true);
+  const double at_stamp =
+      medianMatchShift(mav0, a, ref.mav0(), b, cameraPoseAt(gt, a), T_b, &n_stamp);
+  std::printf(
+      "[ measured ] median block-matching shift from the predicted position: %.2f px with "
+      "the pose at stamp + offset (%d points), %.2f px at the stamp (%d)\n",
+      at_true, n_true, at_stamp, n_stamp);
+  EXPECT_GT(n_true, 100);
+  EXPECT_LT(at_true, 0.8);
+  EXPECT_GT(at_stamp, 1.2);  // 0.47 and 1.66 px measured
   // IMU and ground truth stay on the true clock, untouched.
   EXPECT_EQ(slurp(mav0 / "imu0/data.csv"), slurp(ref.mav0() / "imu0/data.csv"));
   EXPECT_EQ(slurp(mav0 / "state_groundtruth_estimate0/data.csv"),
@@ -132,9 +204,8 @@ TEST(TriggerOffset, RightCameraExposesLaterUnderTheLeftStamp) {
     EXPECT_EQ(st[k], ref_stamps[k] + 31000000);
     EXPECT_EQ(image(mav0, 0, st[k]), image(rmav0, 0, ref_stamps[k])) << k;
     EXPECT_EQ(image(mav0, 1, st[k]), image(rmav0, 1, ref_stamps[k + 1])) << k;
-    if (k >= 3) {  // moving (the standstill ends at 0.1 s): a synchronised cam1 would differ
-      EXPECT_NE(image(mav0, 1, st[k]), image(rmav0, 1, ref_stamps[k])) << k;
-    }
+    // Moving from the start: a synchronised cam1 would differ.
+    EXPECT_NE(image(mav0, 1, st[k]), image(rmav0, 1, ref_stamps[k])) << k;
   }
   const std::string truth = slurp(mav0 / "truth/calibration.yaml");
   EXPECT_NE(truth.find("timeshift_cam_imu: -0.031\n"), std::string::npos);
