@@ -7,7 +7,7 @@
 //   DIR/mav0/state_groundtruth_estimate0/data.csv, sensor.yaml   (200 Hz, with biases)
 //   DIR/mav0/truth/depth/<ns>.bin                 (--truth; format in truth.hpp)
 //   DIR/mav0/truth/dynamic/<ns>.png               (--truth with `dynamic`: 255 = moving body)
-//   DIR/mav0/truth/calibration.yaml               true time offsets and IMU errors
+//   DIR/mav0/truth/calibration.yaml               true time offsets, extrinsics, IMU errors
 #include <cstdint>
 #include <string>
 #include <vector>
