@@ -286,12 +286,18 @@ def group_rows(records):
     return rows
 
 
+def cell(v):
+    if v is None:
+        return ""
+    return round(v, 6) if isinstance(v, float) else v
+
+
 def write_csv(path, records, fields):
     with open(path, "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=fields, extrasaction="ignore")
         w.writeheader()
         for r in records:
-            w.writerow({k: ("" if r.get(k) is None else r[k]) for k in fields})
+            w.writerow({k: cell(r.get(k)) for k in fields})
 
 
 def markdown_table(rows):
