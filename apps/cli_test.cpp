@@ -101,11 +101,11 @@ class Cli : public ::testing::Test {
 
 int lines(const std::string& s) { return static_cast<int>(std::count(s.begin(), s.end(), '\n')); }
 
-#define EXPECT_ONE_LINE_ERROR(r, text)                                            \
-  do {                                                                            \
-    EXPECT_EQ((r).code, 1) << (r).err;                                            \
-    EXPECT_NE((r).err.find(text), std::string::npos) << (r).err;                  \
-    EXPECT_EQ(lines((r).err), 1) << (r).err;                                      \
+#define EXPECT_ONE_LINE_ERROR(r, text)                           \
+  do {                                                           \
+    EXPECT_EQ((r).code, 1) << (r).err;                           \
+    EXPECT_NE((r).err.find(text), std::string::npos) << (r).err; \
+    EXPECT_EQ(lines((r).err), 1) << (r).err;                     \
   } while (0)
 
 TEST_F(Cli, UsageErrorsExitWithTheDocumentedCode1) {
@@ -173,8 +173,10 @@ TEST_F(Cli, WriteErrorsAreReportedAndNeverTruncateAnEarlierFile) {
   std::ofstream(out / "report.json") << "{\"earlier\": true}\n";
   const Result r = gvio(run(ds, out), "ulimit -f 8; ");
   EXPECT_EQ(r.code, 1) << r.err;
-  EXPECT_NE(r.err.find("gvio: error: " + (out / "report.json").string() + ": write failed: File too large"),
-            std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("gvio: error: " + (out / "report.json").string() +
+                       ": write failed: File too large"),
+            std::string::npos)
+      << r.err;
   EXPECT_EQ(slurp(out / "report.json"), "{\"earlier\": true}\n");
   EXPECT_FALSE(fs::exists(out / "report.json.tmp"));
   EXPECT_NE(r.out.find("wrote " + (out / "trajectory.txt").string()), std::string::npos) << r.out;
@@ -206,11 +208,13 @@ TEST_F(Cli, SigtermAndSigintWritePartialTrajectoryAndReport) {
     EXPECT_EQ(WEXITSTATUS(status), 130) << sig;
     const std::string traj = slurp(out / "trajectory.txt");
     EXPECT_NE(traj.find("# partial: true (interrupted before the end of the dataset)"),
-              std::string::npos) << sig;
+              std::string::npos)
+        << sig;
     const nlohmann::json rep = nlohmann::json::parse(slurp(out / "report.json"));
     EXPECT_TRUE(rep["partial"].get<bool>()) << sig;
     EXPECT_LT(rep["frames"]["processed"].get<int>(), 95) << sig;
-    EXPECT_EQ(rep["partial_reason"].get<std::string>(), "interrupted before the end of the dataset");
+    EXPECT_EQ(rep["partial_reason"].get<std::string>(),
+              "interrupted before the end of the dataset");
   }
 }
 
@@ -225,9 +229,11 @@ TEST_F(Cli, MidRunErrorKeepsWhatWasDoneMarkedPartial) {
   EXPECT_EQ(r.code, 1) << r.err;
   EXPECT_NE(r.err.find("gvio: error: the run stopped after 12 frames: " + bad.string() +
                        ": image is 16x16 but cam0/sensor.yaml gives resolution 752x480"),
-            std::string::npos) << r.err;
+            std::string::npos)
+      << r.err;
   const std::string traj = slurp(out / "trajectory.txt");
-  EXPECT_NE(traj.find("# partial: true (stopped by an error: " + bad.string()), std::string::npos) << traj;
+  EXPECT_NE(traj.find("# partial: true (stopped by an error: " + bad.string()), std::string::npos)
+      << traj;
   const nlohmann::json rep = nlohmann::json::parse(slurp(out / "report.json"));
   EXPECT_TRUE(rep["partial"].get<bool>());
   EXPECT_EQ(rep["frames"]["processed"].get<int>(), 12);
@@ -245,9 +251,11 @@ TEST_F(Cli, UndecodableImagesAreNamedOnTheConsole) {
   fs::remove(empty);
   std::ofstream{empty};  // zero bytes
   const Result r = gvio(run(ds, out));
-  EXPECT_NE(r.err.find("gvio: warning: cam0: unreadable images, frame skipped: 2 (first: cam0/data/" +
-                       bad.filename().string()),
-            std::string::npos) << r.err;
+  EXPECT_NE(
+      r.err.find("gvio: warning: cam0: unreadable images, frame skipped: 2 (first: cam0/data/" +
+                 bad.filename().string()),
+      std::string::npos)
+      << r.err;
   const nlohmann::json rep = nlohmann::json::parse(slurp(out / "report.json"));
   EXPECT_EQ(rep["frames"]["total"].get<int>(), 20);
   EXPECT_FALSE(rep["partial"].get<bool>());
@@ -263,7 +271,8 @@ TEST_F(Cli, ImuThatNeverOverlapsTheImagesIsNotHealthy) {
   std::string line;
   std::getline(in, line);
   fixed << line << "\n";
-  while (std::getline(in, line)) fixed << line.substr(0, 16) << line.substr(19) << "\n";  // ns -> us
+  while (std::getline(in, line))
+    fixed << line.substr(0, 16) << line.substr(19) << "\n";  // ns -> us
   in.close();
   std::ofstream(imu) << fixed.str();
   const Result r = gvio(run(ds, out));
@@ -288,7 +297,8 @@ TEST_F(Cli, FilesBesideABagWinOverTheAutomaticPreset) {
   EXPECT_EQ(r.code, 1);
   EXPECT_NE(r.err.find("gvio: note: using " + (dir_ / "bag" / "camchain.yaml").string() +
                        " beside the bag (not the preset's calib/viode_camchain.yaml)"),
-            std::string::npos) << r.err;
+            std::string::npos)
+      << r.err;
   // Named with --config, the preset's calibration stays.
   const Result named = gvio("run --dataset " + (dir_ / "bag" / "seq.bag").string() + " --out " +
                             (dir_ / "out").string() + " --quiet --config " + GVIO_SOURCE_DIR +
@@ -301,8 +311,8 @@ TEST_F(Cli, DegenerateSim3EvaluationIsAnError) {
   for (int i = 0; i < 2000; ++i) {
     const double a = 0.005 * i;
     gt << 1.0 + 0.05 * i << " " << 3 * std::cos(a) << " " << 2 * std::sin(a) << " 0 0 0 0 1\n";
-    est << 1.0 + 0.05 * i << " " << 1e-4 * ((i * 7919) % 13 - 6) << " " << 1e-4 * ((i * 104729) % 11 - 5)
-        << " 0 0 0 0 1\n";
+    est << 1.0 + 0.05 * i << " " << 1e-4 * ((i * 7919) % 13 - 6) << " "
+        << 1e-4 * ((i * 104729) % 11 - 5) << " 0 0 0 0 1\n";
   }
   gt.close();
   est.close();
@@ -310,9 +320,10 @@ TEST_F(Cli, DegenerateSim3EvaluationIsAnError) {
                         (dir_ / "est.txt").string() + " --align sim3");
   EXPECT_EQ(r.code, 1) << r.out << r.err;
   EXPECT_NE(r.err.find("degenerate sim3 alignment"), std::string::npos) << r.err;
-  EXPECT_EQ(gvio("eval --gt " + (dir_ / "gt.txt").string() + " --est " + (dir_ / "est.txt").string())
-                .code,
-            0);
+  EXPECT_EQ(
+      gvio("eval --gt " + (dir_ / "gt.txt").string() + " --est " + (dir_ / "est.txt").string())
+          .code,
+      0);
 }
 
 }  // namespace

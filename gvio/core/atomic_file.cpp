@@ -73,7 +73,8 @@ void ensureWritableDir(const std::string& dir, const std::string& what) {
   // Permission bits say little (root, ACLs, read-only mounts): try to create a file.
   const std::string probe = (fs::path(dir) / ".gvio_write_test").string();
   const int fd = ::open(probe.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  if (fd < 0) throw std::runtime_error(dir + ": " + what + " is not writable: " + std::strerror(errno));
+  if (fd < 0)
+    throw std::runtime_error(dir + ": " + what + " is not writable: " + std::strerror(errno));
   ::close(fd);
   ::unlink(probe.c_str());
 }

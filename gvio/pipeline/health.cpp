@@ -39,15 +39,17 @@ void coverageReasons(const HealthInputs& in, RunHealth* h) {
     why.push_back(fmt("IMU starts %.2f s after the first image (frames before it get no pose)",
                       sec(in.imu_first_t - in.frame_first_t), 0.0));
   }
-  const double ratio = double(in.frames_with_pose) / double(in.frames_processed);
+  // A low pose ratio alone is `success`'s business (the initialization of a short run already
+  // costs 10% of it); the IMU reasons above say why poses are missing, and with none at all
+  // the verdict is no_poses.
   if (in.frames_with_pose == 0) {
     why.push_back("no frame got a pose (" + std::to_string(in.frames_processed) +
                   " processed; the estimator never initialized)");
-  } else if (ratio < in.min_pose_ratio) {
-    why.push_back(fmt("poses for only %.0f%% of the processed frames (below %.0f%%)", 100.0 * ratio,
-                      100.0 * in.min_pose_ratio) +
-                  " (" + std::to_string(in.frames_with_pose) + " of " +
-                  std::to_string(in.frames_processed) + ")");
+  } else if (!why.empty()) {
+    const double ratio = double(in.frames_with_pose) / double(in.frames_processed);
+    why.push_back(fmt("poses for %.0f%% of the processed frames", 100.0 * ratio, 0.0) + " (" +
+                  std::to_string(in.frames_with_pose) + " of " + std::to_string(in.frames_processed) +
+                  ")");
   }
   if (why.empty()) return;
   h->reasons.insert(h->reasons.end(), why.begin(), why.end());

@@ -10,9 +10,8 @@
 //   * at least max_static_violations frames passed the back-end's zero-velocity test (quiet
 //     IMU, still image) while the estimate moved faster than backend.zupt.max_static_speed:
 //     the sensors say "standing", the estimate says "moving" (drift).
-// Warning: restarts for tracking loss or sensor gaps (the trajectory is stitched); poses for
-// fewer than min_pose_ratio of the processed frames; IMU samples that never overlap the
-// frames or start more than a second after the first one.
+// Warning: restarts for tracking loss or sensor gaps (the trajectory is stitched); IMU samples
+// that never overlap the frames or start more than a second after the first one.
 // no_poses: frames were processed but none got a pose (the reasons say why when the IMU
 // explains it).
 #include <string>
@@ -42,7 +41,6 @@ struct HealthInputs {
   // and the frames lie in time (ns; -1: none seen). Zero frames_processed: not checked.
   size_t frames_processed = 0;
   size_t frames_with_pose = 0;
-  double min_pose_ratio = 0.0;  // pipeline.success_min_ratio
   long imu_samples = 0;
   TimeNs imu_first_t = -1, imu_last_t = -1, frame_first_t = -1, frame_last_t = -1;
 };

@@ -80,7 +80,6 @@ HealthInputs coverage(size_t processed, size_t with_pose, TimeNs imu0, TimeNs im
   HealthInputs in;
   in.frames_processed = processed;
   in.frames_with_pose = with_pose;
-  in.min_pose_ratio = 0.9;
   in.imu_samples = imu1 >= imu0 ? 100 : 0;
   in.imu_first_t = imu0;
   in.imu_last_t = imu1;
@@ -106,8 +105,11 @@ TEST(Health, ImuOutsideTheImagesOrLateAndMissingPosesAreNotOk) {
   EXPECT_EQ(h.status, "warning");
   ASSERT_EQ(h.reasons.size(), 2u);
   EXPECT_EQ(h.reasons[0], "IMU starts 3.50 s after the first image (frames before it get no pose)");
-  EXPECT_EQ(h.reasons[1], "poses for only 14% of the processed frames (below 90%) (11 of 81)");
-  // Full coverage stays ok; a partial run is judged on the frames it processed.
+  EXPECT_EQ(h.reasons[1], "poses for 14% of the processed frames (11 of 81)");
+  // A low ratio alone (a short run's initialization) is success's business, not health's.
+  h = assessHealth(straightLine(60), coverage(81, 60, secToNs(99.9), secToNs(104.0)), HealthConfig{});
+  EXPECT_EQ(h.status, "ok");
+  // Full coverage stays ok.
   h = assessHealth(straightLine(78), coverage(81, 78, secToNs(99.9), secToNs(104.0)), HealthConfig{});
   EXPECT_EQ(h.status, "ok");
   EXPECT_TRUE(h.reasons.empty());

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <condition_variable>
+#include <functional>
 #include <cmath>
 #include <mutex>
 #include <optional>
@@ -216,7 +217,32 @@ void noteSpan(TimeNs t, TimeNs* first, TimeNs* last) {
 
 Runner::Runner(const SystemConfig& cfg, const RigCalibration& rig) : cfg_(cfg), rig_(rig) {}
 
+Frontend Runner::makeFrontend() const {
+  std::unique_ptr<StereoMatcher> matcher;
+  if (cfg_.frontend.stereo.matcher == "searaft")
+    matcher = makeStereoMatcher("searaft", cfg_.frontend, rig_.stereo, learned_stereo_);
+  std::unique_ptr<DenseFlow> temporal_flow;
+  if (cfg_.frontend.temporal.tracker == "searaft" && learned_temporal_)
+    temporal_flow = learned_temporal_(cfg_.frontend);
+  return Frontend(cfg_.frontend, rig_.stereo, std::move(matcher), std::move(temporal_flow));
+}
+
 namespace {
+
+// The frames the run will process (after start_frame / max_frames); throws, before any
+// work, for settings the run cannot honour.
+size_t framesToRun(const PipelineConfig& pc, const DatasetReader& reader) {
+  if (pc.prefetch_frames < 0) throw std::invalid_argument("pipeline.prefetch_frames must be >= 0");
+  if (pc.start_frame > 0 && size_t(pc.start_frame) >= reader.numFrames())
+    throw std::invalid_argument("pipeline.start_frame=" + std::to_string(pc.start_frame) +
+                                " is past the end: " + reader.name() + " has " +
+                                std::to_string(reader.numFrames()) + " stereo frames");
+  if (pc.gyro_bias_lag_frames < 1)
+    throw std::invalid_argument("pipeline.gyro_bias_lag_frames must be >= 1");
+  const size_t available =
+      reader.numFrames() > size_t(pc.start_frame) ? reader.numFrames() - pc.start_frame : 0;
+  return pc.max_frames > 0 ? std::min<size_t>(available, pc.max_frames) : available;
+}
 
 // Counts, health and timings once the frames are done (or the run stopped).
 void finishResult(RunResult& result, const PipelineConfig& pc, const Frontend& frontend,
@@ -239,9 +265,81 @@ void finishResult(RunResult& result, const PipelineConfig& pc, const Frontend& f
   h.failure_reasons = result.failure_reasons;
   h.frames_processed = result.frames_processed;
   h.frames_with_pose = result.frames_with_pose;
-  h.min_pose_ratio = pc.success_min_ratio;
   result.health = assessHealth(result.trajectory, h, pc.health);
 }
+
+// The photometric refinement runs once, at the end, on the kept keyframe images with their
+// estimated poses (docs/mapping.md): during the run the map is still growing, and the fused
+// voxel entries, not the refined primitives, are what later keyframes update.
+void refineMap(RunResult& result, const MappingConfig& mc) {
+  if (!result.mapper || mc.photometric_iters <= 0) return;
+  if (result.interrupted) {
+    spdlog::warn("interrupted: photometric map refinement skipped");
+    return;
+  }
+  const MapRefinement& mr = result.mapper->refine();
+  if (mr.done)
+    spdlog::info("map refinement: {} steps on {} keyframes, keyframe PSNR {:.2f} -> {:.2f} dB",
+                 mr.stats.iterations, mr.keyframes_kept, mr.psnr_before_db, mr.psnr_after_db);
+}
+
+// The front-end thread's work per dataset event: IMU samples are collected for the next
+// back-end item and the gyro prior; a frame is paced (realtime), tracked with the prior from
+// the lagged bias, and handed to the back-end through `deliver`.
+struct FrameFeeder {
+  const PipelineConfig& pc;
+  const StereoCalibration& stereo;
+  Frontend& frontend;
+  BackendWorker& backend;
+  RunResult& result;
+  std::function<void(BackendItem&&)> deliver;
+  ProgressBar& progress;
+  TimerRegistry timers{};
+  BackendItem pending{};
+  std::vector<ImuSample> since_last_frame{};  // for the gyro prior
+  TimeNs prev_frame_t = -1, first_frame_t = -1;
+  size_t seen_frames = 0;
+  std::chrono::steady_clock::time_point wall0 = std::chrono::steady_clock::now();
+
+  void onEvent(const DatasetEvent& ev) {
+    HealthInputs& span = result.backend_health;
+    if (ev.type == DatasetEvent::Type::kImu) {
+      ++span.imu_samples;
+      noteSpan(ev.imu.t, &span.imu_first_t, &span.imu_last_t);
+      pending.imu.push_back(ev.imu);
+      since_last_frame.push_back(ev.imu);
+      return;
+    }
+    if (seen_frames++ < size_t(pc.start_frame)) {
+      // Skipped frames still deliver their IMU so the estimator sees a continuous stream.
+      since_last_frame.clear();
+      return;
+    }
+    if (pc.realtime) {
+      if (first_frame_t < 0) first_frame_t = ev.frame.t;
+      std::this_thread::sleep_until(wall0 + std::chrono::nanoseconds(ev.frame.t - first_frame_t));
+    }
+    noteSpan(ev.frame.t, &span.frame_first_t, &span.frame_last_t);
+    ScopedTimer frame_timer(&timers, "frame");
+    std::optional<Mat3> prior;
+    if (pc.gyro_prior && prev_frame_t >= 0) {
+      // The bias the back-end had gyro_bias_lag_frames frames ago, in both modes: the
+      // threaded run then matches the sequential one exactly (docs/pipeline.md).
+      const long k = static_cast<long>(result.frames_processed);
+      prior = gyroPrior(since_last_frame, prev_frame_t, ev.frame.t,
+                        backend.gyroBiasAfter(k - pc.gyro_bias_lag_frames), stereo.T_b_c(0));
+    }
+    pending.obs = frontend.process(ev.frame, prior);
+    pending.has_frame = true;
+    if (result.mapper) pending.images = ev.frame;
+    prev_frame_t = ev.frame.t;
+    since_last_frame.clear();
+    deliver(std::move(pending));
+    pending = BackendItem{};
+    ++result.frames_processed;
+    progress.update(result.frames_processed);
+  }
+};
 
 }  // namespace
 
@@ -249,27 +347,9 @@ RunResult Runner::run(DatasetReader& reader, const std::atomic<bool>* stop) {
   RunResult result;
   const auto t_start = std::chrono::steady_clock::now();
   const PipelineConfig& pc = cfg_.pipeline;
-  const size_t available = reader.numFrames() > size_t(pc.start_frame)
-                               ? reader.numFrames() - pc.start_frame
-                               : 0;
-  result.frames_total =
-      pc.max_frames > 0 ? std::min<size_t>(available, pc.max_frames) : available;
+  result.frames_total = framesToRun(pc, reader);
 
-  if (pc.prefetch_frames < 0) throw std::invalid_argument("pipeline.prefetch_frames must be >= 0");
-  if (pc.start_frame > 0 && size_t(pc.start_frame) >= reader.numFrames())
-    throw std::invalid_argument("pipeline.start_frame=" + std::to_string(pc.start_frame) +
-                                " is past the end: " + reader.name() + " has " +
-                                std::to_string(reader.numFrames()) + " stereo frames");
-  if (pc.gyro_bias_lag_frames < 1)
-    throw std::invalid_argument("pipeline.gyro_bias_lag_frames must be >= 1");
-
-  std::unique_ptr<StereoMatcher> matcher;
-  if (cfg_.frontend.stereo.matcher == "searaft")
-    matcher = makeStereoMatcher("searaft", cfg_.frontend, rig_.stereo, learned_stereo_);
-  std::unique_ptr<DenseFlow> temporal_flow;
-  if (cfg_.frontend.temporal.tracker == "searaft" && learned_temporal_)
-    temporal_flow = learned_temporal_(cfg_.frontend);
-  Frontend frontend(cfg_.frontend, rig_.stereo, std::move(matcher), std::move(temporal_flow));
+  Frontend frontend = makeFrontend();
   if (cfg_.mapping.enabled)
     result.mapper = std::make_shared<GaussianMapper>(cfg_.mapping, cfg_.frontend, rig_.stereo,
                                                      learned_stereo_);
@@ -277,8 +357,7 @@ RunResult Runner::run(DatasetReader& reader, const std::atomic<bool>* stop) {
   BoundedQueue<BackendItem> queue(pc.queue_capacity);
   std::thread backend_thread;
   if (pc.threaded) {
-    // An exception in the back-end (thread 2) ends the run like one in the front-end: it is
-    // recorded, the queue closes (the front-end's push returns) and the outputs are partial.
+    // A back-end exception ends the run like a front-end one (the queue closes: push returns).
     backend_thread = std::thread([&] {
       try {
         while (auto item = queue.pop()) backend.process(*item);
@@ -288,8 +367,7 @@ RunResult Runner::run(DatasetReader& reader, const std::atomic<bool>* stop) {
       }
     });
   }
-  // Whatever leaves this function early must not leave the back-end thread joinable
-  // (std::terminate): close its queue and join it on the way out.
+  // Leaving early must not leave the back-end thread joinable (std::terminate): join it.
   struct JoinOnExit {
     BoundedQueue<BackendItem>& q;
     std::thread& t;
@@ -307,15 +385,7 @@ RunResult Runner::run(DatasetReader& reader, const std::atomic<bool>* stop) {
   };
 
   ProgressBar progress(result.frames_total, pc.progress);
-  BackendItem pending;
-  std::vector<ImuSample> since_last_frame;  // for the gyro prior
-  TimeNs prev_frame_t = -1;
-  TimeNs first_frame_t = -1;
-  size_t seen_frames = 0;
-  DatasetEvent ev;
-  const auto wall0 = std::chrono::steady_clock::now();
-  TimerRegistry pipeline_timers;
-  HealthInputs& span = result.backend_health;
+  FrameFeeder feeder{pc, rig_.stereo, frontend, backend, result, deliver, progress};
   // Image decoding on its own thread, ahead of the front-end (gone before reader.warnings()).
   std::unique_ptr<PrefetchReader> prefetch;
   if (pc.prefetch_frames > 0)
@@ -323,47 +393,14 @@ RunResult Runner::run(DatasetReader& reader, const std::atomic<bool>* stop) {
   DatasetReader& source = prefetch ? static_cast<DatasetReader&>(*prefetch) : reader;
   // An exception out of the reader (a corrupt image), the front-end or the back-end ends the
   // run: what was done is kept, marked partial, with the error (RunResult::error).
+  DatasetEvent ev;
   try {
     while (result.frames_processed < result.frames_total && source.next(&ev)) {
       if (stop && stop->load()) {
         result.interrupted = true;
         break;
       }
-      if (ev.type == DatasetEvent::Type::kImu) {
-        ++span.imu_samples;
-        noteSpan(ev.imu.t, &span.imu_first_t, &span.imu_last_t);
-        pending.imu.push_back(ev.imu);
-        since_last_frame.push_back(ev.imu);
-        continue;
-      }
-      if (seen_frames++ < size_t(pc.start_frame)) {
-        // Skipped frames still deliver their IMU so the estimator sees a continuous stream.
-        since_last_frame.clear();
-        continue;
-      }
-      if (pc.realtime) {
-        if (first_frame_t < 0) first_frame_t = ev.frame.t;
-        std::this_thread::sleep_until(wall0 + std::chrono::nanoseconds(ev.frame.t - first_frame_t));
-      }
-      noteSpan(ev.frame.t, &span.frame_first_t, &span.frame_last_t);
-      ScopedTimer frame_timer(&pipeline_timers, "frame");
-      std::optional<Mat3> prior;
-      if (pc.gyro_prior && prev_frame_t >= 0) {
-        // The bias the back-end had gyro_bias_lag_frames frames ago, in both modes: the
-        // threaded run then matches the sequential one exactly (docs/pipeline.md).
-        const long k = static_cast<long>(result.frames_processed);
-        prior = gyroPrior(since_last_frame, prev_frame_t, ev.frame.t,
-                          backend.gyroBiasAfter(k - pc.gyro_bias_lag_frames), rig_.stereo.T_b_c(0));
-      }
-      pending.obs = frontend.process(ev.frame, prior);
-      pending.has_frame = true;
-      if (result.mapper) pending.images = ev.frame;
-      prev_frame_t = ev.frame.t;
-      since_last_frame.clear();
-      deliver(std::move(pending));
-      pending = BackendItem{};
-      ++result.frames_processed;
-      progress.update(result.frames_processed);
+      feeder.onEvent(ev);
       if (!backend.error().empty()) break;
     }
   } catch (const std::exception& e) {
@@ -381,20 +418,8 @@ RunResult Runner::run(DatasetReader& reader, const std::atomic<bool>* stop) {
     spdlog::error("run stopped after {} frames: {}", result.frames_processed, result.error);
   }
   backend.finish();
-  // The photometric refinement runs once, at the end, on the kept keyframe images with their
-  // estimated poses (docs/mapping.md): during the run the map is still growing, and the fused
-  // voxel entries, not the refined primitives, are what later keyframes update.
-  if (result.mapper && cfg_.mapping.photometric_iters > 0) {
-    if (result.interrupted) {
-      spdlog::warn("interrupted: photometric map refinement skipped");
-    } else {
-      const MapRefinement& mr = result.mapper->refine();
-      if (mr.done)
-        spdlog::info("map refinement: {} steps on {} keyframes, keyframe PSNR {:.2f} -> {:.2f} dB",
-                     mr.stats.iterations, mr.keyframes_kept, mr.psnr_before_db, mr.psnr_after_db);
-    }
-  }
-  finishResult(result, pc, frontend, pipeline_timers, reader, t_start);
+  refineMap(result, cfg_.mapping);
+  finishResult(result, pc, frontend, feeder.timers, reader, t_start);
   progress.finish();
   return result;
 }

@@ -65,6 +65,7 @@ class Runner {
   RunResult run(DatasetReader& reader, const std::atomic<bool>* stop = nullptr);
 
  private:
+  Frontend makeFrontend() const;  // with the learned matcher/flow when configured
   SystemConfig cfg_;
   RigCalibration rig_;
   LearnedMatcherFactory learned_stereo_;

@@ -1,10 +1,10 @@
 // The whole system's configuration schema: every numeric key declares its range, the shipped
 // presets are inside them, and values outside are refused naming the key.
+#include "gvio/pipeline/system_config.hpp"
+
 #include <gtest/gtest.h>
 
 #include <filesystem>
-
-#include "gvio/pipeline/system_config.hpp"
 
 namespace gvio {
 namespace {
@@ -25,7 +25,8 @@ TEST(SystemConfigRanges, EveryNumericKeyDeclaresARange) {
 
 TEST(SystemConfigRanges, EveryShippedPresetIsInRange) {
   int presets = 0;
-  for (const auto& e : std::filesystem::directory_iterator(std::string(GVIO_SOURCE_DIR) + "/configs")) {
+  for (const auto& e :
+       std::filesystem::directory_iterator(std::string(GVIO_SOURCE_DIR) + "/configs")) {
     if (e.path().extension() != ".yaml") continue;
     SystemConfig c;
     EXPECT_NO_THROW(loadSystemConfig(&c, e.path().string(), {})) << e.path();
