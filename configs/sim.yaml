@@ -146,7 +146,7 @@ backend:
     max_bias_g: 0.5  # diverged above this gyro bias (rad/s)
     max_bias_a: 3.0  # diverged above this accel bias (m/s^2)
     lost_min_landmarks: 6  # a frame observing fewer landmarks than this counts towards 'lost'
-    lost_frames: 40  # consecutive such frames before status() reports lost
+    lost_frames: 5  # consecutive such frames before status() reports lost
   marginalization:
     eigen_threshold: 1e-12  # relative eigenvalue (Jacobi-scaled prior Hessian) below which a direction is dropped
     fej: true  # linearize prior blocks at their first estimate (FEJ) in later marginalizations

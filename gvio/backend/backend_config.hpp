@@ -98,9 +98,9 @@ struct BackendConfig {
   double max_bias_g = 0.5;
   double max_bias_a = 3.0;
   int lost_min_landmarks = 6;
-  // 2 s at 20 Hz: through a short blind stretch (a body covering the view) the window coasts
-  // on the IMU and its older keyframes, which beats any restart (docs/pipeline.md, Recovery).
-  int lost_frames = 40;
+  // Kept at 5: a longer coast (40) helped on one dynamic sequence and hurt much more on the
+  // hard suite's dyn-high (docs/pipeline.md, Recovery).
+  int lost_frames = 5;
   // Marginalization prior: eigenvalues below this fraction of the largest are dropped.
   double marg_eigen_threshold = 1e-12;
   // First-estimate Jacobians: a block already in the prior is linearized at its first
