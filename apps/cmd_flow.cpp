@@ -111,7 +111,7 @@ void addFlow(CLI::App& app, ExitCode* rc) {
   auto q = std::make_shared<FlowRequest>();
   CLI::App* c = app.add_subcommand("flow", "SEA-RAFT dense flow and uncertainty for one image pair");
   c->add_option("--weights", q->weights, "SEA-RAFT checkpoint (.safetensors)")->required();
-  c->add_option("--model", q->model, "S | M | L")->check(CLI::IsMember({"S", "M", "L", "s", "m", "l"}));
+  c->add_option("--model", q->model, "S | M | L | XS")->check(CLI::IsMember({"S", "M", "L", "XS", "s", "m", "l", "xs"}));
   c->add_option("--image1", q->image1, "first image (8/16-bit gray or colour)")->required();
   c->add_option("--image2", q->image2, "second image")->required();
   c->add_option("--iters", q->iters, "refinement iterations (default 1)")->check(CLI::Range(0, 64));

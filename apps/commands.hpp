@@ -17,5 +17,7 @@ void addBench(CLI::App& app, ExitCode* rc);
 void addDemo(CLI::App& app, ExitCode* rc);
 void addRender(CLI::App& app, ExitCode* rc);
 void addFlow(CLI::App& app, ExitCode* rc);
+void addTrain(CLI::App& app, ExitCode* rc);
+void addFlowEval(CLI::App& app, ExitCode* rc);
 
 }  // namespace gvio::cli

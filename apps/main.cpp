@@ -19,6 +19,8 @@ int main(int argc, char** argv) {
   gvio::cli::addDemo(app, &rc);
   gvio::cli::addRender(app, &rc);
   gvio::cli::addFlow(app, &rc);
+  gvio::cli::addTrain(app, &rc);
+  gvio::cli::addFlowEval(app, &rc);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

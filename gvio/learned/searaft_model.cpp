@@ -29,8 +29,16 @@ ModelConfig modelConfig(const std::string& name) {
   } else if (n == "M" || n == "L") {
     c.blocks[0] = 3, c.blocks[1] = 4, c.blocks[2] = 6;
     c.iters = n == "M" ? 4 : 12;
+  } else if (n == "XS") {
+    // gvio's CPU model (not an official release): chosen by measurement, docs/learned.md.
+    c.blocks[0] = 1, c.blocks[1] = 1, c.blocks[2] = 1;
+    c.initial_dim = 32;
+    c.block_dims[0] = 32, c.block_dims[1] = 64, c.block_dims[2] = 96;
+    c.dim = 64;
+    c.num_blocks = 1;
+    c.iters = 4;
   } else {
-    throw std::invalid_argument("SEA-RAFT model '" + name + "' unknown (expected S, M or L)");
+    throw std::invalid_argument("SEA-RAFT model '" + name + "' unknown (expected S, M, L or XS)");
   }
   return c;
 }
