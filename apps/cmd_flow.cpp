@@ -28,7 +28,7 @@ namespace gvio::cli {
 namespace {
 
 struct FlowRequest {
-  std::string weights, model = "S", image1, image2, out;
+  std::string weights, model = "auto", image1, image2, out;
   int iters = 1, scale = 0, threads = 0, repeat = 0;
   bool temporal = false;
 };
@@ -111,7 +111,8 @@ void addFlow(CLI::App& app, ExitCode* rc) {
   auto q = std::make_shared<FlowRequest>();
   CLI::App* c = app.add_subcommand("flow", "SEA-RAFT dense flow and uncertainty for one image pair");
   c->add_option("--weights", q->weights, "SEA-RAFT checkpoint (.safetensors)")->required();
-  c->add_option("--model", q->model, "S | M | L | XS")->check(CLI::IsMember({"S", "M", "L", "XS", "s", "m", "l", "xs"}));
+  c->add_option("--model", q->model, "auto (from the file, else S) | S | M | L | XS")
+      ->check(CLI::IsMember({"auto", "S", "M", "L", "XS", "s", "m", "l", "xs"}));
   c->add_option("--image1", q->image1, "first image (8/16-bit gray or colour)")->required();
   c->add_option("--image2", q->image2, "second image")->required();
   c->add_option("--iters", q->iters, "refinement iterations (default 1)")->check(CLI::Range(0, 64));

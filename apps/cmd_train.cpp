@@ -14,6 +14,8 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <random>
+#include <stdexcept>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -55,7 +57,7 @@ double meanValEpe(searaft::Trainer& tr, const std::vector<searaft::StereoSample>
   return val.empty() ? 0.0 : s / static_cast<double>(val.size());
 }
 
-int runTrain(const TrainRequest& q) {
+searaft::TrainOptions optionsOf(const TrainRequest& q) {
   searaft::TrainOptions o;
   o.model = q.model;
   o.steps = q.iters;
@@ -63,32 +65,36 @@ int runTrain(const TrainRequest& q) {
   o.net_iters = q.net_iters;
   o.lr = q.lr;
   o.seed = q.seed;
-  if (std::sscanf(q.crop.c_str(), "%dx%d", &o.aug.crop_h, &o.aug.crop_w) != 2) {
-    std::fprintf(stderr, "gvio train: --crop '%s' is not HxW\n", q.crop.c_str());
-    return 2;
-  }
+  if (std::sscanf(q.crop.c_str(), "%dx%d", &o.aug.crop_h, &o.aug.crop_w) != 2)
+    throw std::invalid_argument("gvio train: --crop '" + q.crop + "' is not HxW");
+  return o;
+}
+
+// Held-out pairs drawn once (fixed generator, no photometric changes).
+std::vector<searaft::StereoSample> heldOut(const TrainRequest& q, searaft::AugmentOptions va) {
+  std::vector<searaft::StereoSample> val;
+  if (q.val.empty()) return val;
+  const searaft::StereoDataset vd(splitList(q.val));
+  va.photo_prob = 0, va.noise_max = 0, va.eraser_prob = 0;
+  std::mt19937_64 rng(12345);
+  for (int i = 0; i < q.val_frames; ++i) val.push_back(vd.batch(1, va, rng));
+  return val;
+}
+
+int runTrain(const TrainRequest& q) {
+  const searaft::TrainOptions o = optionsOf(q);
   at::set_num_threads(q.threads);
   const searaft::StereoDataset data(splitList(q.data));
   searaft::Trainer tr(o);
   fs::create_directories(q.out);
   const fs::path ckpt = fs::path(q.out) / "checkpoint.safetensors";
   if (q.resume) {
-    if (!fs::exists(ckpt)) {
-      std::fprintf(stderr, "gvio train: --resume but no %s\n", ckpt.c_str());
-      return 2;
-    }
+    if (!fs::exists(ckpt)) throw std::runtime_error("gvio train: --resume but no " + ckpt.string());
     tr.loadCheckpoint(ckpt.string());
   } else if (!q.init.empty()) {
     tr.net().load(SafetensorsFile::read(q.init));
   }
-  std::vector<searaft::StereoSample> val;
-  if (!q.val.empty()) {
-    const searaft::StereoDataset vd(splitList(q.val));
-    searaft::AugmentOptions va = o.aug;
-    va.photo_prob = 0, va.noise_max = 0, va.eraser_prob = 0;
-    std::mt19937_64 rng(12345);
-    for (int i = 0; i < q.val_frames; ++i) val.push_back(vd.batch(1, va, rng));
-  }
+  const std::vector<searaft::StereoSample> val = heldOut(q, o.aug);
   std::printf(
       "gvio train: model %s, %zu sequence(s), %zu frames, batch %d, crop %dx%d, %d refinement(s), "
       "step %d of %d, %d thread(s)\n",

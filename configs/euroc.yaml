@@ -73,8 +73,8 @@ frontend:
     lambda_px2: 16.0  # lambda of Sigma_pro = Sigma_obs + lambda sigma_hat^2 I (px^2, paper eq. 8)
     weighting: true  # uncertainty-informed covariance for dense/learned matches (off: Sigma_obs)
 searaft:
-  weights: "models/Tartan480x640-S.safetensors"  # SEA-RAFT checkpoint (.safetensors, official names; see docs/learned.md)
-  model: "S"  # SEA-RAFT architecture: S (resnet18 depth), M (resnet34), L (M with 12 iterations) (S|M|L)
+  weights: "models/searaft_xs_sim.safetensors"  # SEA-RAFT checkpoint (.safetensors, official names; see docs/learned.md)
+  model: "auto"  # SEA-RAFT architecture: auto (from the file, else S), S (resnet18 depth), M (resnet34), L (M with 12 iterations), XS (gvio's CPU model) (auto|S|M|L|XS)
   iters: 1  # SEA-RAFT refinement iterations (1, 2, 4, 12)
   scale: 0  # SEA-RAFT input resized by 2^scale (0 full, -1 half resolution)
   device: "cpu"  # where SEA-RAFT runs (cpu|cuda)

@@ -95,8 +95,9 @@ void bindSearaftConfig(ConfigSchema& s, SearaftConfig* c, const std::string& pre
   const std::string p = prefix.empty() ? "" : prefix + ".";
   s.add(p + "weights", &c->weights,
         "SEA-RAFT checkpoint (.safetensors, official names; see docs/learned.md)");
-  s.addChoice(p + "model", &c->model, {"S", "M", "L"},
-              "SEA-RAFT architecture: S (resnet18 depth), M (resnet34), L (M with 12 iterations)");
+  s.addChoice(p + "model", &c->model, {"auto", "S", "M", "L", "XS"},
+              "SEA-RAFT architecture: auto (from the file, else S), S (resnet18 depth), M "
+              "(resnet34), L (M with 12 iterations), XS (gvio's CPU model)");
   s.add(p + "iters", &c->iters, "SEA-RAFT refinement iterations (1, 2, 4, 12)");
   s.add(p + "scale", &c->scale, "SEA-RAFT input resized by 2^scale (0 full, -1 half resolution)");
   s.addChoice(p + "device", &c->device, {"cpu", "cuda"}, "where SEA-RAFT runs");

@@ -120,8 +120,10 @@ struct FrontendConfig {
 // searaft) and/or temporal tracker (T-RAFT, frontend.temporal.tracker: searaft). Plain data:
 // the front-end never includes LibTorch.
 struct SearaftConfig {
-  std::string weights = "models/Tartan480x640-S.safetensors";  // official checkpoint
-  std::string model = "S";   // S (resnet18 encoders) | M (resnet34) | L (M, 12 iterations)
+  std::string weights = "models/searaft_xs_sim.safetensors";  // shipped (docs/learned.md)
+  // S (resnet18 encoders) | M (resnet34) | L (M, 12 iterations) | XS (gvio's CPU model) |
+  // auto (the file's gvio_model metadata, else S)
+  std::string model = "auto";
   int iters = 1;             // refinement iterations (paper: S with 1)
   int scale = 0;             // network input resized by 2^scale (-1: half resolution)
   std::string device = "cpu";

@@ -1,11 +1,11 @@
 #include "gvio/learned/safetensors.hpp"
 
 #include <gtest/gtest.h>
-#include <unistd.h>
 
-#include <cstdio>
 #include <cstring>
+#include <cstdio>
 #include <fstream>
+#include <unistd.h>
 
 #include "gvio/learned/npy.hpp"
 
@@ -122,8 +122,8 @@ TEST(Safetensors, MissingFileNamesThePath) {
 }
 
 TEST(Safetensors, ReadsTheFixtureWeights) {
-  const SafetensorsFile f = SafetensorsFile::read(std::string(GVIO_SHARED_DIR) +
-                                                  "/searaft/fixture/weights_S_random.safetensors");
+  const SafetensorsFile f =
+      SafetensorsFile::read(std::string(GVIO_SHARED_DIR) + "/searaft/fixture/weights_S_random.safetensors");
   EXPECT_EQ(f.entries().size(), 256u);
   int64_t n = 0;
   for (const auto& [k, e] : f.entries()) n += e.numel();
@@ -133,8 +133,7 @@ TEST(Safetensors, ReadsTheFixtureWeights) {
 }
 
 TEST(Npy, ReadsTheFixtureImage) {
-  const NpyArray a =
-      readNpy(std::string(GVIO_SHARED_DIR) + "/searaft/fixture/case_a_128x160/image1.npy");
+  const NpyArray a = readNpy(std::string(GVIO_SHARED_DIR) + "/searaft/fixture/case_a_128x160/image1.npy");
   EXPECT_EQ(a.descr, "|u1");
   EXPECT_EQ(a.shape, (std::vector<int64_t>{128, 160, 3}));
   EXPECT_EQ(a.bytes.size(), 128u * 160u * 3u);

@@ -4,6 +4,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -16,7 +17,8 @@ namespace gvio::searaft {
 
 std::string missingWeightsMessage(const std::string& path) {
   return "SEA-RAFT weights not found: '" + path +
-         "'.\n"
+         "' (relative paths: from the working directory, then from the gvio checkout).\n"
+         "  gvio ships models/searaft_xs_sim.safetensors (XS, trained on simulated stereo).\n"
          "  Set searaft.weights (or --weights) to a safetensors checkpoint of the official\n"
          "  release. Published models (https://huggingface.co/MemorySlices/<name>, file\n"
          "  model.safetensors): Tartan480x640-S, Tartan480x640-M, Tartan-C368x496-S/M,\n"
@@ -62,13 +64,32 @@ at::Tensor imageToTensor(const cv::Mat& img) {
   return t.permute({2, 0, 1}).unsqueeze(0).to(at::kFloat).contiguous();
 }
 
-FlowEngine::FlowEngine(const std::string& weights_path, const std::string& model,
+std::string resolveWeightsPath(const std::string& path) {
+  if (path.empty() || std::ifstream(path).good() || path[0] == '/') return path;
+#ifdef GVIO_REPO_DIR
+  const std::string in_repo = std::string(GVIO_REPO_DIR) + "/" + path;
+  if (std::ifstream(in_repo).good()) return in_repo;
+#endif
+  return path;
+}
+
+std::string modelOfWeights(const SafetensorsFile& file, const std::string& model) {
+  std::string m = model;
+  for (char& c : m) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+  if (!m.empty() && m != "AUTO") return model;
+  const auto it = file.metadata().find("gvio_model");
+  return it != file.metadata().end() ? it->second : "S";
+}
+
+FlowEngine::FlowEngine(const std::string& weights, const std::string& model,
                        const FlowOptions& opt)
     : opt_(opt) {
+  const std::string weights_path = resolveWeightsPath(weights);
   if (weights_path.empty() || !std::ifstream(weights_path).good())
-    throw std::runtime_error(missingWeightsMessage(weights_path));
-  auto net = std::make_shared<Network>(modelConfig(model));
-  net->load(SafetensorsFile::read(weights_path));
+    throw std::runtime_error(missingWeightsMessage(weights));
+  const SafetensorsFile file = SafetensorsFile::read(weights_path);
+  auto net = std::make_shared<Network>(modelConfig(modelOfWeights(file, model)));
+  net->load(file);
   net_ = net;
   setThreads(opt_.threads);
 }

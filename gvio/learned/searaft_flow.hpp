@@ -47,10 +47,17 @@ void uncertaintyFromInfo(const cv::Mat& info, const ModelConfig& cfg, double nor
 // 8-bit gray or BGR image -> [1,3,H,W] float32 RGB in 0..255.
 at::Tensor imageToTensor(const cv::Mat& img);
 
+// A relative weights path that does not exist from the working directory is looked up in the
+// gvio checkout (so the shipped models/ file is found from anywhere); else returned as is.
+std::string resolveWeightsPath(const std::string& path);
+// `model` unless it is empty or "auto": then the file's __metadata__ gvio_model (written by
+// gvio train), else "S" (the official releases carry no such key).
+std::string modelOfWeights(const SafetensorsFile& file, const std::string& model);
+
 class FlowEngine {
  public:
   // Loads the weights (throws with the path expected, the published names and how to convert a
-  // .pth when the file is missing).
+  // .pth when the file is missing). model: S | M | L | XS | auto (see modelOfWeights).
   FlowEngine(const std::string& weights_path, const std::string& model, const FlowOptions& opt);
   FlowEngine(std::shared_ptr<const Network> net, const FlowOptions& opt);
 

@@ -1,13 +1,12 @@
 // SEA-RAFT inside the front-end (S-RAFT stereo, T-RAFT temporal) on the real EuRoC in-flight
 // fixture. The fixture's weights are random, so the network's proposals are mostly wrong: the
 // point here is the paper's contract that geometry checks everything the network proposes.
-#include "gvio/learned/searaft_matcher.hpp"
-
 #include <gtest/gtest.h>
 
 #include "gvio/frontend/frontend.hpp"
 #include "gvio/frontend/frontend_test_util.hpp"
 #include "gvio/frontend/stereo_verifier.hpp"
+#include "gvio/learned/searaft_matcher.hpp"
 
 namespace gvio {
 namespace {
@@ -61,11 +60,10 @@ TEST(SearaftFrontend, GeometryChecksEveryLearnedProposal) {
   const Outcome verified = runFrames(fc, 3, engine);
   fc.verifier.mode = "none";
   const Outcome raw = runFrames(fc, 3, engine);
-  std::printf(
-      "random-weight SEA-RAFT proposals: %d attempts, %d accepted with uncertainty+epipolar, "
-      "%d of %d accepted unverified\n",
-      verified.learned_attempts, verified.learned_accepted, raw.learned_accepted,
-      raw.learned_attempts);
+  std::printf("random-weight SEA-RAFT proposals: %d attempts, %d accepted with uncertainty+epipolar, "
+              "%d of %d accepted unverified\n",
+              verified.learned_attempts, verified.learned_accepted, raw.learned_accepted,
+              raw.learned_attempts);
   EXPECT_GT(verified.learned_attempts, 100);
   // Every learned right observation that leaves the front-end passes the checks...
   EXPECT_TRUE(verified.all_outputs_verified);

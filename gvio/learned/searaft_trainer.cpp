@@ -17,7 +17,7 @@ double oneCycleLr(double max_lr, int total_steps, double pct_start, int step) {
   return max_lr + (final_lr - max_lr) * pct;
 }
 
-Trainer::Trainer(const TrainOptions& o) : o_(o), net_(modelConfig(o.model)) {
+Trainer::Trainer(const TrainOptions& o, const ModelConfig& arch) : o_(o), net_(arch) {
   net_.initRandom(o.seed);
   for (const std::string& n : net_.learnable()) {
     m_[n] = at::zeros_like(net_.tensors().at(n)).detach();

@@ -38,7 +38,9 @@ struct StepStats {
 
 class Trainer {
  public:
-  explicit Trainer(const TrainOptions& o);
+  explicit Trainer(const TrainOptions& o) : Trainer(o, modelConfig(o.model)) {}
+  // Any architecture (tests: a tiny one); o.model names it in checkpoints.
+  Trainer(const TrainOptions& o, const ModelConfig& arch);
   TrainNet& net() { return net_; }
   const TrainOptions& options() const { return o_; }
   int step() const { return step_; }
