@@ -1,7 +1,7 @@
 // SEA-RAFT speed on one 480x752 EuRoC stereo pair (real cam0/cam1 images of the shared
 // V1_01 fixture) with the fixture's S weights (random values: speed does not depend on them).
 // Cases: full resolution and half (scale -1), 1 and 4 iterations, stereo (both images new)
-// and temporal (image1's features cached from the previous pair). Reference: the official
+// and temporal (image1's features cached from the previous pair); S and gvio's XS. Reference: the official
 // implementation takes 2.4 s min / 2.7 s median for S, 1 iteration, 480x752 on this 2-core CPU
 // (issue #7, Debian torch 1.13, 2 threads).
 //   build/bin/bench_searaft --benchmark_min_time=3   (GVIO_BENCH_THREADS=n: n threads, else all)
@@ -16,6 +16,7 @@
 #include <string>
 
 #include "gvio/learned/searaft_flow.hpp"
+#include "gvio/learned/searaft_train.hpp"
 
 namespace {
 
@@ -25,6 +26,17 @@ std::shared_ptr<gvio::searaft::Network> net() {
   static auto n = [] {
     auto m = std::make_shared<gvio::searaft::Network>(gvio::searaft::modelConfig("S"));
     m->load(gvio::SafetensorsFile::read(kShared + "/searaft/fixture/weights_S_random.safetensors"));
+    return m;
+  }();
+  return n;
+}
+
+// XS (gvio's CPU model) with random weights from its training initialisation.
+std::shared_ptr<gvio::searaft::Network> netXs() {
+  static auto n = [] {
+    gvio::searaft::TrainNet t(gvio::searaft::modelConfig("XS"));
+    auto m = std::make_shared<gvio::searaft::Network>(gvio::searaft::modelConfig("XS"));
+    m->load(gvio::SafetensorsFile::parse(gvio::writeSafetensors(t.stateTensors()), "XS random"));
     return m;
   }();
   return n;
@@ -45,8 +57,9 @@ void BM_Searaft(benchmark::State& st) {
   o.iters = static_cast<int>(st.range(0));
   o.scale = static_cast<int>(st.range(1));
   const bool temporal = st.range(2) != 0;
+  const bool xs = st.range(3) != 0;
   if (const char* t = std::getenv("GVIO_BENCH_THREADS")) o.threads = std::atoi(t);
-  gvio::searaft::FlowEngine e(net(), o);
+  gvio::searaft::FlowEngine e(xs ? netXs() : net(), o);
   const cv::Mat a = image(0), b = image(1);
   double parts[5] = {0, 0, 0, 0, 0};
   for (auto _ : st) {
@@ -67,16 +80,19 @@ void BM_Searaft(benchmark::State& st) {
   st.counters["update_heads_up_ms"] = parts[3] / n;
   st.counters["prepost_ms"] = parts[4] / n;
   st.counters["threads"] = at::get_num_threads();
-  st.SetLabel(std::to_string(a.cols) + "x" + std::to_string(a.rows) +
-              (temporal ? " temporal" : " stereo"));
+  st.SetLabel(std::string(xs ? "XS " : "S ") + std::to_string(a.cols) + "x" +
+              std::to_string(a.rows) + (temporal ? " temporal" : " stereo"));
 }
-// args: iters, scale, temporal
+// args: iters, scale, temporal, XS
 BENCHMARK(BM_Searaft)
-    ->Args({1, 0, 0})
-    ->Args({1, 0, 1})
-    ->Args({4, 0, 0})
-    ->Args({1, -1, 0})
-    ->Args({1, -1, 1})
+    ->Args({1, 0, 0, 0})
+    ->Args({1, 0, 1, 0})
+    ->Args({4, 0, 0, 0})
+    ->Args({1, -1, 0, 0})
+    ->Args({1, -1, 1, 0})
+    ->Args({1, -1, 0, 1})
+    ->Args({1, -1, 1, 1})
+    ->Args({1, 0, 0, 1})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 
