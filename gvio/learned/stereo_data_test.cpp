@@ -1,9 +1,12 @@
 // Stereo flow truth (disparity, occlusion, out-of-view), the augmentations and the lazy
 // dataset on a short simulated sequence.
+#include "gvio/frontend/frontend_config.hpp"
+#include "gvio/learned/searaft_flow.hpp"
 #include "gvio/learned/stereo_data.hpp"
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <memory>
 #include <opencv2/imgproc.hpp>
@@ -130,6 +133,24 @@ TEST(StereoDataset, TruthWarpsTheRightImageOntoTheLeft) {
               cv::countNonZero(t.valid) / double(t.valid.total()), m1, m2);
   EXPECT_GT(cv::countNonZero(t.valid), static_cast<int>(t.valid.total() / 2));
   EXPECT_LT(m1, 0.5 * m2);
+  // The shipped model (the default searaft.weights, found from the checkout, run as XS by
+  // its metadata) on this unseen pair: far better than no motion.
+  const SearaftConfig def;
+  FlowEngine engine(def.weights, def.model, FlowOptions{});
+  EXPECT_EQ(engine.network().config().name, "XS");
+  const FlowResult fr = engine.compute(l, r);
+  double e_net = 0, e_zero = 0;
+  int n = 0;
+  for (int y = 0; y < l.rows; ++y)
+    for (int x = 0; x < l.cols; ++x) {
+      if (!t.valid.at<uint8_t>(y, x)) continue;
+      const cv::Vec2f g = t.flow.at<cv::Vec2f>(y, x), f = fr.flow.at<cv::Vec2f>(y, x);
+      e_net += std::hypot(f[0] - g[0], f[1] - g[1]);
+      e_zero += std::hypot(g[0], g[1]);
+      ++n;
+    }
+  std::printf("shipped model EPE %.2f px, zero flow %.2f px\n", e_net / n, e_zero / n);
+  EXPECT_LT(e_net, 0.5 * e_zero);
   // A batch: stacked, the crop size, finite flow.
   AugmentOptions o;
   o.crop_h = 128, o.crop_w = 160;
