@@ -24,6 +24,9 @@
 #include "gvio/learned/flow_metrics.hpp"
 #include "gvio/learned/searaft_matcher.hpp"
 #include "gvio/learned/stereo_data.hpp"
+#ifdef GVIO_HAVE_PIPELINE
+#include "gvio/pipeline/system_config.hpp"
+#endif
 #include "gvio/sim/truth.hpp"
 
 namespace gvio::cli {
@@ -78,7 +81,7 @@ void poolFeatures(const std::vector<Vec2>& uv, const StereoMatches& m, const cv:
   }
 }
 
-nlohmann::json statsJson(const ErrorStats& s) {
+nlohmann::json statsJson(const FlowErrorStats& s) {
   nlohmann::json j = {
       {"n", s.n}, {"epe_px", s.epe}, {"median_px", s.median}, {"out1", s.out1}, {"out3", s.out3}};
   if (s.has_uncertainty) {
@@ -90,7 +93,7 @@ nlohmann::json statsJson(const ErrorStats& s) {
   return j;
 }
 
-void printRow(const char* what, const ErrorStats& s) {
+void printRow(const char* what, const FlowErrorStats& s) {
   if (s.has_uncertainty)
     std::printf(
         "  %-9s n %9zu  EPE %7.3f px  median %6.3f  >1px %5.1f%%  >3px %5.1f%%  "
@@ -104,6 +107,13 @@ void printRow(const char* what, const ErrorStats& s) {
 }
 
 int runFlowEval(const FlowEvalRequest& q) {
+#ifdef GVIO_HAVE_PIPELINE
+  // The whole system schema, so that any preset (configs/*.yaml) loads.
+  SystemConfig sys;
+  loadSystemConfig(&sys, q.config, q.sets);
+  const FrontendConfig fc = sys.frontend;
+  SearaftConfig sc = sys.searaft;
+#else
   FrontendConfig fc;
   SearaftConfig sc;
   ConfigSchema schema;
@@ -111,6 +121,7 @@ int runFlowEval(const FlowEvalRequest& q) {
   bindSearaftConfig(schema, &sc);
   if (!q.config.empty()) schema.loadYamlFile(q.config);
   for (const std::string& s : q.sets) schema.applyOverride(s);
+#endif
   if (!q.weights.empty()) sc.weights = q.weights;
   if (!q.model.empty()) sc.model = q.model;
   if (q.iters >= 0) sc.iters = q.iters;
@@ -145,8 +156,8 @@ int runFlowEval(const FlowEvalRequest& q) {
       poolFeatures(uv, mt, depth, t, data.rig(s), &p);
     }
   }
-  const ErrorStats ds = errorStats(p.dense_err, p.dense_unc);
-  const ErrorStats fs = errorStats(p.feat_err, p.feat_unc);
+  const FlowErrorStats ds = errorStats(p.dense_err, p.dense_unc);
+  const FlowErrorStats fs = errorStats(p.feat_err, p.feat_unc);
   std::printf("gvio flow-eval: matcher %s on %zu pair(s) of %zu sequence(s), %.1f ms a pair\n",
               q.matcher.c_str(), p.pairs, data.numSequences(), p.ms / std::max<size_t>(1, p.pairs));
   if (dense_matcher) printRow("dense", ds);

@@ -56,8 +56,8 @@ double spearman(const std::vector<float>& a, const std::vector<float>& b) {
   return saa > 0 && sbb > 0 ? sab / std::sqrt(saa * sbb) : 0.0;
 }
 
-ErrorStats errorStats(const std::vector<float>& err, const std::vector<float>& unc, int bins) {
-  ErrorStats s;
+FlowErrorStats errorStats(const std::vector<float>& err, const std::vector<float>& unc, int bins) {
+  FlowErrorStats s;
   s.n = err.size();
   if (s.n == 0) return s;
   double sum = 0;

@@ -6,7 +6,7 @@
 
 namespace gvio {
 
-struct ErrorStats {
+struct FlowErrorStats {
   size_t n = 0;
   double epe = 0;             // mean end-point error (px)
   double median = 0;          // median end-point error (px)
@@ -21,7 +21,7 @@ struct ErrorStats {
 };
 
 // `unc` empty: no uncertainty (Spearman and AUSE not computed). Otherwise err.size().
-ErrorStats errorStats(const std::vector<float>& err, const std::vector<float>& unc, int bins = 20);
+FlowErrorStats errorStats(const std::vector<float>& err, const std::vector<float>& unc, int bins = 20);
 
 // Spearman's rank correlation (Pearson on average ranks); 0 when either side is constant.
 double spearman(const std::vector<float>& a, const std::vector<float>& b);

@@ -8,7 +8,7 @@ namespace gvio {
 namespace {
 
 TEST(FlowMetrics, RatesAndMeans) {
-  const ErrorStats s = errorStats({0.5f, 2.0f, 4.0f}, {});
+  const FlowErrorStats s = errorStats({0.5f, 2.0f, 4.0f}, {});
   EXPECT_EQ(s.n, 3u);
   EXPECT_NEAR(s.epe, 6.5 / 3, 1e-9);
   EXPECT_NEAR(s.median, 2.0, 1e-9);
@@ -27,11 +27,11 @@ TEST(FlowMetrics, SpearmanWithTiesUsesAverageRanks) {
 
 TEST(FlowMetrics, SparsificationAgainstTheOracle) {
   const std::vector<float> err{1, 2, 3, 4};
-  const ErrorStats good = errorStats(err, {0.1f, 0.2f, 0.3f, 0.4f}, 2);
+  const FlowErrorStats good = errorStats(err, {0.1f, 0.2f, 0.3f, 0.4f}, 2);
   EXPECT_NEAR(good.ause, 0.0, 1e-12);
   EXPECT_NEAR(good.spearman, 1.0, 1e-12);
   // Reversed: removing half drops errors 1, 2 (mean left 3.5) while the oracle leaves 1.5.
-  const ErrorStats bad = errorStats(err, {0.4f, 0.3f, 0.2f, 0.1f}, 2);
+  const FlowErrorStats bad = errorStats(err, {0.4f, 0.3f, 0.2f, 0.1f}, 2);
   ASSERT_EQ(bad.curve.size(), 2u);
   EXPECT_NEAR(bad.curve[0], 2.5, 1e-12);
   EXPECT_NEAR(bad.curve[1], 3.5, 1e-12);
