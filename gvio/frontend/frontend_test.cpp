@@ -260,7 +260,7 @@ TEST(FrontendConfig, BindsEveryFieldWithDocs) {
   FrontendConfig cfg;
   bindFrontendConfig(schema, &cfg);
   const auto keys = schema.keys();
-  EXPECT_EQ(keys.size(), 44u);  // every field of FrontendConfig
+  EXPECT_EQ(keys.size(), 45u);  // every field of FrontendConfig
   for (const std::string& k : keys) EXPECT_EQ(k.rfind("frontend.", 0), 0u) << k;
   schema.applyOverride("frontend.detector.cell_px=40");
   schema.applyOverride("frontend.stereo.matcher=klt");

@@ -277,12 +277,13 @@ void Network::fold() {
     c->fw = c->w.contiguous(fmt(*c));
     c->fb = c->b;
   };
-  static const bool kFold = [] {
+  static const bool kFoldAllowed = [] {
     const char* e = std::getenv("GVIO_SEARAFT_FOLD");
     return !(e && std::string(e) == "0");
   }();
+  const bool fold_bn = kFoldAllowed && fold_bn_;
   auto withBn = [&](Conv* c, const BN& bn) {
-    if (!kFold) {
+    if (!fold_bn) {
       plain(c);
       c->bn = &bn;
       return;

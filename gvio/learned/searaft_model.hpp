@@ -72,6 +72,10 @@ class Network {
   // absent, __metadata__ naming them) and full state dicts (both names present). Missing,
   // unexpected or mis-shaped tensors are reported together in one std::runtime_error.
   void load(const SafetensorsFile& file);
+  // BatchNorm folded into the preceding convolutions at load (the default; GVIO_SEARAFT_FOLD=0
+  // turns it off process-wide): an exact re-arrangement that changes only float rounding.
+  // Call before load(). Off: conv then BN, the official arithmetic (the parity test).
+  void setFoldBatchNorm(bool fold) { fold_bn_ = fold; }
   bool loaded() const { return loaded_; }
 
   // Feature encoder on normalized padded images [N,3,H,W] in [-1,1] -> [N,256,H/8,W/8].
@@ -139,6 +143,7 @@ class Network {
   Conv convc1_, convc2_, convf1_, convf2_, conv_;
   std::vector<ConvNext> refine_;
   bool loaded_ = false;
+  bool fold_bn_ = true;
 };
 
 }  // namespace gvio::searaft

@@ -30,12 +30,16 @@ double maxAbs(const at::Tensor& a, const at::Tensor& b) {
   return (a - b).abs().max().item<double>();
 }
 
-std::shared_ptr<Network> fixtureNet() {
-  static std::shared_ptr<Network> net = [] {
-    auto n = std::make_shared<Network>(modelConfig("S"));
-    n->load(SafetensorsFile::read(kDir + "weights_S_random.safetensors"));
-    return n;
-  }();
+// The fixture's weights, with BatchNorm folded (as gvio runs) or applied after each
+// convolution (the official arithmetic, for the parity test).
+std::shared_ptr<Network> fixtureNet(bool fold = true) {
+  static std::shared_ptr<Network> nets[2];
+  std::shared_ptr<Network>& net = nets[fold ? 1 : 0];
+  if (!net) {
+    net = std::make_shared<Network>(modelConfig("S"));
+    net->setFoldBatchNorm(fold);
+    net->load(SafetensorsFile::read(kDir + "weights_S_random.safetensors"));
+  }
   return net;
 }
 
@@ -191,10 +195,18 @@ TEST(SearaftModel, ConvexUpsamplingEqualsTheOfficialFormula) {
   EXPECT_LT(maxAbs(ui, ref(info8)), 1e-6);
 }
 
-TEST(SearaftParity, MatchesTheOfficialImplementationOnCaseA) {
+// The official arithmetic (BatchNorm after each convolution) at the fixture README's
+// tolerances, and gvio's folded network beside it: folding only re-rounds, but its info
+// channels drift further on some CPUs (2.03e-6 on this AVX2 machine at step 0, where the
+// unfolded network has 1.43e-6; under 2e-6 on an AVX-512 one), so that run allows 5e-6 there.
+class SearaftOfficialParity : public ::testing::TestWithParam<bool> {};
+
+TEST_P(SearaftOfficialParity, MatchesTheOfficialImplementationOnCaseA) {
+  const bool fold = GetParam();
+  const double info_tol = fold ? 5e-6 : 2e-6;
   const SafetensorsFile expected = SafetensorsFile::read(kDir + "case_a_128x160/expected.safetensors");
   const SafetensorsFile inter = SafetensorsFile::read(kDir + "case_a_128x160/intermediates.safetensors");
-  FlowEngine engine(fixtureNet(), FlowOptions{});
+  FlowEngine engine(fixtureNet(fold), FlowOptions{});
   Trace tr;
   const NetOutput o = engine.forwardTensors(fixtureImage("image1.npy"), fixtureImage("image2.npy"), 4, &tr);
   ASSERT_EQ(o.flow.size(), 5u);
@@ -219,7 +231,7 @@ TEST(SearaftParity, MatchesTheOfficialImplementationOnCaseA) {
     const double df = maxAbs(o.flow[k], tensorOf(expected, "flow_" + s));
     const double di = maxAbs(o.info[k], tensorOf(expected, "info_" + s));
     EXPECT_LT(df, 5e-5) << "flow_" << k;
-    EXPECT_LT(di, 2e-6) << "info_" << k;
+    EXPECT_LT(di, info_tol) << "info_" << k;
     std::printf("step %d: max |d flow| %.2e px, max |d info| %.2e\n", k, df, di);
   }
   // The heatmap (eq. 5 sigma) from the final info.
@@ -239,6 +251,9 @@ TEST(SearaftParity, MatchesTheOfficialImplementationOnCaseA) {
 }
 
 // The image path (PNG, BGR->RGB, feature cache) gives the same final flow as the tensor path.
+INSTANTIATE_TEST_SUITE_P(BatchNorm, SearaftOfficialParity, ::testing::Values(false, true),
+                         [](const auto& info) { return info.param ? "Folded" : "Official"; });
+
 TEST(SearaftParity, ImagePathAndFeatureCacheAgree) {
   const SafetensorsFile expected = SafetensorsFile::read(kDir + "case_a_128x160/expected.safetensors");
   const cv::Mat a = cv::imread(kDir + "case_a_128x160/image1.png", cv::IMREAD_COLOR);
