@@ -8,6 +8,7 @@
 #include <cstring>
 #include <memory>
 
+#include "gvio/learned/learned_test_util.hpp"
 #include "gvio/learned/npy.hpp"
 #include "gvio/learned/safetensors.hpp"
 #include "gvio/learned/searaft_flow.hpp"
@@ -17,18 +18,12 @@
 namespace gvio::searaft {
 namespace {
 
-const std::string kDir = std::string(GVIO_SHARED_DIR) + "/searaft/fixture/";
+using test::fixtureImage;
+using test::maxAbs;
+using test::tensorOf;
+const std::string& kDir = test::kFixtureDir;
 
-at::Tensor tensorOf(const SafetensorsFile& f, const std::string& name) {
-  std::vector<float> v = f.floats(name);
-  return at::from_blob(v.data(), f.entry(name).shape, at::kFloat).clone();
-}
 
-double maxAbs(const at::Tensor& a, const at::Tensor& b) {
-  EXPECT_EQ(a.sizes(), b.sizes());
-  if (a.sizes() != b.sizes()) return 1e30;
-  return (a - b).abs().max().item<double>();
-}
 
 // The fixture's weights, with BatchNorm folded (as gvio runs) or applied after each
 // convolution (the official arithmetic, for the parity test).
@@ -43,11 +38,6 @@ std::shared_ptr<Network> fixtureNet(bool fold = true) {
   return net;
 }
 
-at::Tensor fixtureImage(const std::string& name) {
-  const NpyArray a = readNpy(kDir + "case_a_128x160/" + name);
-  const at::Tensor t = at::from_blob(const_cast<uint8_t*>(a.bytes.data()), {128, 160, 3}, at::kByte);
-  return t.permute({2, 0, 1}).unsqueeze(0).to(at::kFloat).contiguous();
-}
 
 TEST(SearaftModel, ConfigsMirrorTheOfficialJson) {
   const ModelConfig s = modelConfig("S"), m = modelConfig("m"), l = modelConfig("L");

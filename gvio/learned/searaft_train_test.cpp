@@ -6,6 +6,7 @@
 
 #include <cmath>
 
+#include "gvio/learned/learned_test_util.hpp"
 #include "gvio/learned/npy.hpp"
 #include "gvio/learned/safetensors.hpp"
 #include "gvio/learned/searaft_model.hpp"
@@ -13,24 +14,15 @@
 namespace gvio::searaft {
 namespace {
 
-const std::string kDir = std::string(GVIO_SHARED_DIR) + "/searaft/fixture/";
+using test::maxAbs;
+using test::tensorOf;
+using test::tinyConfig;
+const std::string& kDir = test::kFixtureDir;
 
-at::Tensor tensorOf(const SafetensorsFile& f, const std::string& name) {
-  std::vector<float> v = f.floats(name);
-  return at::from_blob(v.data(), f.entry(name).shape, at::kFloat).clone();
-}
 
-double maxAbs(const at::Tensor& a, const at::Tensor& b) {
-  EXPECT_EQ(a.sizes(), b.sizes());
-  if (a.sizes() != b.sizes()) return 1e30;
-  return (a - b).abs().max().item<double>();
-}
 
 at::Tensor fixtureImage(const std::string& name) {  // normalized [1,3,128,160]
-  const NpyArray a = readNpy(kDir + "case_a_128x160/" + name);
-  const at::Tensor t =
-      at::from_blob(const_cast<uint8_t*>(a.bytes.data()), {128, 160, 3}, at::kByte);
-  return t.permute({2, 0, 1}).unsqueeze(0).to(at::kFloat) * (2.0 / 255.0) - 1.0;
+  return test::fixtureImage(name) * (2.0 / 255.0) - 1.0;
 }
 
 // Eval mode on the fixture's weights: the official outputs of every step and the inference
@@ -90,18 +82,6 @@ TEST(SearaftTrain, RandomXsStateRoundTripsThroughSafetensorsIntoNetwork) {
   EXPECT_NEAR(tn.tensors().at("update_block.refine.0.gamma").max().item<double>(), 1e-6, 1e-12);
 }
 
-ModelConfig tinyConfig() {
-  ModelConfig c;
-  c.name = "tiny";
-  c.blocks[0] = c.blocks[1] = c.blocks[2] = 1;
-  c.initial_dim = 4;
-  c.block_dims[0] = 4, c.block_dims[1] = 6, c.block_dims[2] = 8;
-  c.dim = 8;
-  c.radius = 1;
-  c.corr_levels = 2;
-  c.num_blocks = 1;
-  return c;
-}
 
 // d loss / d theta along a random direction: autograd vs central differences, in double.
 // The official forward detaches the flow fed to each refinement, so a parameter that moves

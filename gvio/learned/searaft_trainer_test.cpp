@@ -2,6 +2,7 @@
 // continues exactly (same weights, bit for bit, as an uninterrupted one).
 #include "gvio/learned/searaft_trainer.hpp"
 
+#include "gvio/learned/learned_test_util.hpp"
 #include "gvio/learned/searaft_flow.hpp"
 
 #include <gtest/gtest.h>
@@ -14,18 +15,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-ModelConfig tiny() {
-  ModelConfig c;
-  c.name = "tiny";
-  c.blocks[0] = c.blocks[1] = c.blocks[2] = 1;
-  c.initial_dim = 4;
-  c.block_dims[0] = 4, c.block_dims[1] = 6, c.block_dims[2] = 8;
-  c.dim = 8;
-  c.radius = 1;
-  c.corr_levels = 2;
-  c.num_blocks = 1;
-  return c;
-}
 
 StereoSample syntheticBatch(int seed) {
   at::manual_seed(seed);
@@ -54,7 +43,7 @@ TEST(SearaftTrainer, FirstAdamWStepMovesEachWeightByTheRate) {
   o.model = "tiny";
   o.net_iters = 1;
   o.steps = 100;
-  Trainer tr(o, tiny());
+  Trainer tr(o, test::tinyConfig());
   const at::Tensor before = tr.net().tensors().at("fnet.conv1.weight").detach().clone();
   const StepStats st = tr.train(syntheticBatch(1));
   EXPECT_FALSE(st.skipped);
@@ -74,14 +63,14 @@ TEST(SearaftTrainer, ResumeContinuesExactly) {
   o.net_iters = 1;
   o.steps = 10;
   const fs::path ck = fs::temp_directory_path() / ("gvio_trainer_ck_" + std::to_string(::getpid()));
-  Trainer a(o, tiny());
+  Trainer a(o, test::tinyConfig());
   a.train(syntheticBatch(1));
   a.saveCheckpoint(ck.string());
   a.train(syntheticBatch(2));
   a.train(syntheticBatch(3));
   TrainOptions o2 = o;
   o2.seed = 99;  // a different initialisation: the checkpoint must replace all of it
-  Trainer b(o2, tiny());
+  Trainer b(o2, test::tinyConfig());
   b.loadCheckpoint(ck.string());
   EXPECT_EQ(b.step(), 1);
   b.train(syntheticBatch(2));
@@ -93,7 +82,7 @@ TEST(SearaftTrainer, ResumeContinuesExactly) {
   // A checkpoint of another model is refused.
   TrainOptions o3 = o;
   o3.model = "other";
-  Trainer c(o3, tiny());
+  Trainer c(o3, test::tinyConfig());
   EXPECT_THROW(c.loadCheckpoint(ck.string()), std::runtime_error);
   fs::remove(ck);
 }
