@@ -108,13 +108,14 @@ RunHealth assessHealth(const std::vector<StampedPose>& trajectory, const HealthI
     h.status = "diverged";
   } else if (backend.failures > 0) {
     h.status = "warning";
-    const int stitched = backend.failures - backend.continued_restarts;
-    h.reasons.push_back(std::to_string(backend.failures) + " restart(s)" +
-                        (stitched > 0 ? ": " + std::to_string(stitched) + " stitched" : "") +
-                        (backend.continued_restarts > 0
-                             ? (stitched > 0 ? ", " : ": ") + std::to_string(backend.continued_restarts) +
-                                   " continued from the last state"
-                             : ""));
+    const int continued = backend.continued_restarts;
+    const int stitched = backend.failures - continued;
+    std::vector<std::string> kinds;
+    if (stitched > 0) kinds.push_back(std::to_string(stitched) + " stitched");
+    if (continued > 0) kinds.push_back(std::to_string(continued) + " continued from the last state");
+    std::string why = std::to_string(backend.failures) + " restart(s): " + kinds[0];
+    if (kinds.size() > 1) why += ", " + kinds[1];
+    h.reasons.push_back(why);
   }
   coverageReasons(backend, &h);
   if (ate && ate->matched > 1) {

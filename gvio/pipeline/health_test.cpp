@@ -68,6 +68,14 @@ TEST(Health, RestartForTrackingLossIsAWarningAndGroundTruthIsReportedBeside) {
   ate.trans_m.max = 1.0;
   const RunHealth h = assessHealth(traj, lost, HealthConfig{}, &ate);
   EXPECT_EQ(h.status, "warning");
+  ASSERT_FALSE(h.reasons.empty());
+  EXPECT_EQ(h.reasons.back(), "1 restart(s): 1 stitched");
+  HealthInputs continued = lost;
+  continued.failures = 3;
+  continued.continued_restarts = 2;
+  const RunHealth hc = assessHealth(traj, continued, HealthConfig{});
+  ASSERT_FALSE(hc.reasons.empty());
+  EXPECT_EQ(hc.reasons.back(), "3 restart(s): 1 stitched, 2 continued from the last state");
   EXPECT_FALSE(h.diverged);
   ASSERT_TRUE(h.has_ground_truth);
   EXPECT_NEAR(h.gt_path_m, 4.95, 1e-9);
