@@ -114,9 +114,17 @@ backend:
   imu:
     gravity: 9.81  # gravity magnitude (m/s^2), along -z of the world
     noise_scale: 1.0  # multiplies the calibration's IMU noise densities and random walks
+    bias_walk_scale: 100.0  # multiplies the bias random walks once more (bias steps, scale and misalignment errors; issue #23's tuning)
     reintegrate_bg_threshold: 0.002  # re-integrate a preintegration when the gyro bias moved more than this (rad/s)
     reintegrate_ba_threshold: 0.05  # re-integrate when the accel bias moved more than this (m/s^2)
     max_gap_s: 0.02  # largest gap between the last IMU sample and a frame that is bridged (s)
+  time_offset:
+    estimate: true  # estimate the camera-IMU time offset online (t_imu = t_cam + offset, Kalibr's convention), one state of the window
+    initial_s: 0.0  # the offset's starting value and prior mean (s)
+    prior_sigma_s: 0.02  # standard deviation of the offset's prior (s)
+    max_abs_s: 0.1  # the estimate is clamped to +- this (s)
+    estimate_right: true  # with estimate: also estimate the right camera's trigger delay after the left (unsynchronised stereo cameras)
+    right_prior_sigma_s: 0.005  # standard deviation of the right camera's delay prior, around 0 (s)
   init:
     standstill_window_s: 0.5  # IMU history tested for standstill (s)
     standstill_max_gyro_std: 0.1  # standstill when every gyro axis' std is below this (rad/s)

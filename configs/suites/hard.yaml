@@ -33,6 +33,7 @@ sequences:
   - {name: dyn-low, half: test, sim: "--seed 122 --duration 30 --degrade vignette:0.4,autoexposure:0.4,dynamic:0.3 --imu-errors 0.3"}
   - {name: dyn-mid, half: tune, sim: "--seed 123 --duration 30 --degrade vignette:0.4,autoexposure:0.4,dynamic:0.6 --imu-errors 0.3"}
   - {name: dyn-high, half: test, sim: "--seed 124 --duration 30 --degrade vignette:0.4,autoexposure:0.4,dynamic:1.0 --imu-errors 0.3"}
+  - {name: dyn-high-t, half: tune, sim: "--seed 125 --duration 30 --degrade vignette:0.4,autoexposure:0.4,dynamic:1.0 --imu-errors 0.3"}
   # Night: little light, strong vignetting, an auto-exposure loop hunting.
   - {name: night-a, half: tune, sim: "--seed 131 --duration 30 --degrade lowlight:1,autoexposure:1,vignette:1 --imu-errors 0.3"}
   - {name: night-b, half: test, sim: "--seed 132 --duration 30 --degrade lowlight:1,autoexposure:1,vignette:1 --imu-errors 0.3"}

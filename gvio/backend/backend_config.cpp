@@ -67,6 +67,10 @@ void bindBackendConfig(ConfigSchema& s, BackendConfig* c) {
   s.add(p + "imu.noise_scale", &c->imu_noise_scale,
         "multiplies the calibration's IMU noise densities and random walks",
         Range::above(0));
+  s.add(p + "imu.bias_walk_scale", &c->bias_walk_scale,
+        "multiplies the calibration's bias random walks once more: lets the biases follow "
+        "what a datasheet random walk cannot (bias steps, scale and misalignment errors)",
+        Range::above(0));
   s.add(p + "imu.reintegrate_bg_threshold", &c->reintegrate_bg_threshold,
         "re-integrate a preintegration when the gyro bias moved more than this (rad/s)",
         Range::atLeast(0));
@@ -76,6 +80,22 @@ void bindBackendConfig(ConfigSchema& s, BackendConfig* c) {
   s.add(p + "imu.max_gap_s", &c->max_imu_gap_s,
         "largest gap between the last IMU sample and a frame that is bridged (s)",
         Range::atLeast(0));
+  s.add(p + "time_offset.estimate", &c->time_offset_estimate,
+        "estimate the camera-IMU time offset online (t_imu = t_cam + offset, Kalibr's "
+        "convention), one state of the window");
+  s.add(p + "time_offset.initial_s", &c->time_offset_initial_s,
+        "the offset's starting value and prior mean (s)",
+        Range::between(-0.5, 0.5));
+  s.add(p + "time_offset.prior_sigma_s", &c->time_offset_prior_sigma_s,
+        "standard deviation of the offset's prior (s)", Range::above(0, 1));
+  s.add(p + "time_offset.max_abs_s", &c->time_offset_max_abs_s,
+        "the estimate is clamped to +- this (s)", Range::above(0, 1));
+  s.add(p + "time_offset.estimate_right", &c->time_offset_estimate_right,
+        "with time_offset.estimate: also estimate the right camera's trigger delay after the "
+        "left (unsynchronised stereo cameras)");
+  s.add(p + "time_offset.right_prior_sigma_s", &c->time_offset_right_prior_sigma_s,
+        "standard deviation of the right camera's delay prior, around 0 (s)",
+        Range::above(0, 1));
   s.add(p + "init.standstill_window_s", &c->init_standstill_window_s,
         "IMU history tested for standstill (s)",
         Range::above(0));

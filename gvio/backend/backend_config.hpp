@@ -53,9 +53,19 @@ struct BackendConfig {
   // IMU.
   double gravity = 9.81;
   double imu_noise_scale = 1.0;        // multiplies the calibration's noise densities
+  double bias_walk_scale = 100.0;      // multiplies the bias random walks (on top of noise_scale)
   double reintegrate_bg_threshold = 2e-3;  // rad/s
   double reintegrate_ba_threshold = 5e-2;  // m/s^2
   double max_imu_gap_s = 0.02;
+  // Camera-IMU time offset td (Kalibr: t_imu = t_cam + td) estimated online as one state of
+  // the window: observations corrected by their image velocity (ReprojectionTdFactor).
+  bool time_offset_estimate = true;
+  double time_offset_initial_s = 0.0;   // prior mean and starting value
+  double time_offset_prior_sigma_s = 0.02;
+  double time_offset_max_abs_s = 0.1;   // the estimate is clamped to +-this
+  // The right camera's trigger delay after the left (unsynchronised stereo), on top of td.
+  bool time_offset_estimate_right = true;
+  double time_offset_right_prior_sigma_s = 0.005;
   // Initializer.
   double init_standstill_window_s = 0.5;
   // Standing still = static images AND IMU std below these. Real EuRoC MAVs vibrate on the

@@ -29,6 +29,10 @@ struct SimOptions {
   int num_landmarks = 2500;
   double outlier_fraction = 0.0;  // observations displaced by 10..30 px
   double frame_rate_hz = 20.0;
+  // Kalibr's t_imu = t_cam + time_offset_s: frame k is stamped k / rate but shows the scene
+  // at IMU time k / rate + time_offset_s; the right camera exposes right_delay_s later still.
+  double time_offset_s = 0.0;
+  double right_delay_s = 0.0;
 };
 
 struct SimRun {
@@ -64,9 +68,10 @@ inline SimRun simulate(const SimOptions& o) {
     FrameObservations f;
     f.t = secToNs(k / o.frame_rate_hz);
     f.frame_index = k;
-    const SE3 T_w_b = run.traj.at(f.t).T_w_b;
-    const SE3 T_c0_w = (T_w_b * st.T_b_c(0)).inverse();
-    const SE3 T_c1_w = (T_w_b * st.T_b_c(1)).inverse();
+    const TimeNs t_left = f.t + secToNs(o.time_offset_s);
+    const TimeNs t_right = t_left + secToNs(o.right_delay_s);
+    const SE3 T_c0_w = (run.traj.at(t_left).T_w_b * st.T_b_c(0)).inverse();
+    const SE3 T_c1_w = (run.traj.at(t_right).T_w_b * st.T_b_c(1)).inverse();
     std::vector<std::pair<uint64_t, FeatureObservation>> cand;
     for (size_t i = 0; i < run.landmarks_w.size(); ++i) {
       const Vec3 p0 = T_c0_w * run.landmarks_w[i];

@@ -44,8 +44,9 @@ Estimator::Estimator(const RigCalibration& rig, const BackendConfig& cfg)
                                 "backend.window.num_recent >= 1");
   imu_calib_.gyro_noise_density *= cfg_.imu_noise_scale;
   imu_calib_.accel_noise_density *= cfg_.imu_noise_scale;
-  imu_calib_.gyro_random_walk *= cfg_.imu_noise_scale;
-  imu_calib_.accel_random_walk *= cfg_.imu_noise_scale;
+  imu_calib_.gyro_random_walk *= cfg_.imu_noise_scale * cfg_.bias_walk_scale;
+  imu_calib_.accel_random_walk *= cfg_.imu_noise_scale * cfg_.bias_walk_scale;
+  td_.x = cfg_.time_offset_initial_s;
   pose_manifold_ = std::make_unique<PoseManifold>();
   loss_ = std::make_unique<ceres::CauchyLoss>(cfg_.cauchy_scale);
 }
@@ -63,6 +64,8 @@ void Estimator::reset() {
   landmarks_.clear();
   window_.clear();
   prior_.reset();
+  // The offset estimates are kept (a property of the rig); their priors restart.
+  td_.has_fej = dtr_.has_fej = false;
   const long frames = stats_.frames;
   stats_ = BackendStats{};
   stats_.frames = frames;
@@ -219,10 +222,30 @@ State Estimator::addFrame(const FrameObservations& obs) {
 }
 
 void Estimator::addObservations(FrameState* f, const FrameObservations& obs) {
+  // Image velocities: the backward difference to the previous frame (the newest in the
+  // window), and for that frame's observation the forward difference to this one
+  // (imageVelocity() blends them).
+  FrameState* prev = window_.empty() ? nullptr : window_.back().get();
+  const double dt = prev ? nsToSec(obs.t - prev->t) : 0.0;
+  if (dt > 0.0) frame_dt_ = 0.9 * frame_dt_ + 0.1 * dt;  // smoothed frame interval
   for (const auto& o : obs.features) {
     if (o.id < 0 || !o.uv_left.allFinite() || !o.cov_left.allFinite()) continue;
     FeatureObservation c = o;
     if (c.has_right && (!c.uv_right.allFinite() || !c.cov_right.allFinite())) c.has_right = false;
+    c.has_velocity = c.has_forward = false;
+    if (prev && dt > 0.0) {
+      auto it = prev->obs.find(o.id);
+      if (it != prev->obs.end()) {
+        FeatureObservation& p = it->second;
+        c.has_velocity = true;
+        c.vel_left = (c.uv_left - p.uv_left) / dt;
+        c.vel_right = c.has_right && p.has_right ? Vec2((c.uv_right - p.uv_right) / dt)
+                                                 : c.vel_left;
+        p.has_forward = true;
+        p.fwd_left = c.vel_left;
+        p.fwd_right = c.vel_right;
+      }
+    }
     f->obs[o.id] = c;
   }
 }
@@ -258,12 +281,27 @@ void Estimator::startWindow(const FrameObservations& obs, const State& s) {
   J.block<3, 3>(6, 6) = Mat3::Identity() / cfg_.init_prior_sigma_v;
   J.block<3, 3>(9, 9) = Mat3::Identity() / cfg_.init_prior_sigma_bg;
   J.block<3, 3>(12, 12) = Mat3::Identity() / cfg_.init_prior_sigma_ba;
+  // The time offsets' priors: the configured mean and sigma of td (a restart keeps the
+  // estimates and starts from them), zero +- its sigma for the right camera's delay.
+  auto addScalarPrior = [&](ScalarState* st, double sigma) {
+    prior_->blocks.push_back({nullptr, false, &st->x});
+    prior_->x_bar.push_back({st->x});
+    const int n = static_cast<int>(J.rows());
+    J.conservativeResize(n + 1, n + 1);
+    J.row(n).setZero();
+    J.col(n).setZero();
+    J(n, n) = 1.0 / sigma;
+    st->has_fej = true;
+    st->fej = st->x;
+  };
+  if (cfg_.time_offset_estimate) addScalarPrior(&td_, cfg_.time_offset_prior_sigma_s);
+  if (estimatesRightOffset()) addScalarPrior(&dtr_, cfg_.time_offset_right_prior_sigma_s);
   prior_->J = J;
-  prior_->r = Eigen::VectorXd::Zero(15);
+  prior_->r = Eigen::VectorXd::Zero(J.rows());
   cur->has_fej_pose = cur->has_fej_sb = true;
   cur->fej_pose = cur->pose;
   cur->fej_sb = cur->sb;
-  stats_.prior_dim = 15;
+  stats_.prior_dim = static_cast<int>(J.rows());
   initialized_ = true;
   status_ = EstimatorStatus::kTracking;
   init_frames_.clear();
@@ -473,8 +511,62 @@ std::vector<VisualTerm> Estimator::visualTerms(const Landmark& lm) const {
   return out;
 }
 
-ceres::CostFunction* Estimator::makeVisualCost(const Landmark& lm, const VisualTerm& v) const {
+void Estimator::imageVelocity(const FeatureObservation& o, bool right, Vec2* v0,
+                              Vec2* v1) const {
+  // The correction moves an observation taken at t + td back to t: the mean velocity over
+  // that interval, the velocity at t + td / 2. The backward difference is centred dt/2
+  // before the observation, the forward one dt/2 after it: interpolated linearly in time to
+  // t + td / 2, v(td) = (b + f) / 2 + td (b - f) / (2 dt) (dt: the smoothed frame interval).
+  const Vec2 b = right ? o.vel_right : o.vel_left;
+  const Vec2 f = right ? o.fwd_right : o.fwd_left;
+  v1->setZero();
+  if (!o.has_velocity) {
+    *v0 = o.has_forward ? f : Vec2::Zero();
+  } else if (!o.has_forward) {
+    *v0 = b;
+  } else {
+    *v0 = 0.5 * (b + f);
+    *v1 = (b - f) / (2.0 * frame_dt_);
+  }
+}
+
+void Estimator::bearingVelocity(const Landmark& lm, Vec3* f0, Vec3* f1) const {
+  f0->setZero();
+  f1->setZero();
+  auto h = lm.host->obs.find(lm.id);
+  if (h == lm.host->obs.end()) return;
+  Vec2 v0, v1;
+  imageVelocity(h->second, false, &v0, &v1);
+  // d(unit bearing)/d(pixel) by forward differences of the unprojection (1 ms of motion).
+  const double eps = 1e-3;
+  auto dir = [&](const Vec2& v, Vec3* out) {
+    Vec3 f;
+    if (v.squaredNorm() == 0.0 || !rig_.stereo.camera(0).unproject(h->second.uv_left + eps * v, &f))
+      return;
+    const Vec3 d = (f.normalized() - lm.bearing) / eps;
+    if (d.allFinite()) *out = d;
+  };
+  dir(v0, f0);
+  dir(v1, f1);
+}
+
+ceres::CostFunction* Estimator::makeVisualCost(Landmark& lm, const VisualTerm& v) const {
   const auto& st = rig_.stereo;
+  if (cfg_.time_offset_estimate) {
+    Vec3 f0, f1;
+    bearingVelocity(lm, &f0, &f1);
+    const bool right = v.host_right || v.cam == 1;
+    Vec2 z0, z1;
+    imageVelocity(*v.obs, right, &z0, &z1);
+    if (v.host_right)
+      return new StereoReprojectionTdFactor(&st.camera(1), st.T_c1_c0(), lm.bearing, f0,
+                                            v.obs->uv_right, z0, v.obs->cov_right,
+                                            estimatesRightOffset(), f1, z1);
+    return new ReprojectionTdFactor(&st.camera(v.cam), st.T_b_c(0), st.T_b_c(v.cam),
+                                    lm.bearing, f0, right ? v.obs->uv_right : v.obs->uv_left,
+                                    z0, right ? v.obs->cov_right : v.obs->cov_left,
+                                    right && estimatesRightOffset(), f1, z1);
+  }
   if (v.host_right)
     return new StereoReprojectionFactor(&st.camera(1), st.T_c1_c0(), lm.bearing,
                                         v.obs->uv_right, v.obs->cov_right);
@@ -483,7 +575,14 @@ ceres::CostFunction* Estimator::makeVisualCost(const Landmark& lm, const VisualT
                                 v.cam == 0 ? v.obs->cov_left : v.obs->cov_right);
 }
 
-std::vector<double*> Estimator::visualParams(Landmark& lm, const VisualTerm& v) const {
+std::vector<double*> Estimator::visualParams(Landmark& lm, const VisualTerm& v) {
+  if (cfg_.time_offset_estimate) {
+    if (v.host_right && estimatesRightOffset()) return {&lm.inv_depth, &td_.x, &dtr_.x};
+    if (v.host_right) return {&lm.inv_depth, &td_.x};
+    if (v.cam == 1 && estimatesRightOffset())
+      return {lm.host->pose.data(), v.target->pose.data(), &lm.inv_depth, &td_.x, &dtr_.x};
+    return {lm.host->pose.data(), v.target->pose.data(), &lm.inv_depth, &td_.x};
+  }
   if (v.host_right) return {&lm.inv_depth};
   return {lm.host->pose.data(), v.target->pose.data(), &lm.inv_depth};
 }
@@ -512,6 +611,8 @@ void Estimator::buildProblem(ceres::Problem* problem, bool with_loss) {
     problem->AddParameterBlock(f->pose.data(), kPoseSize, pose_manifold_.get());
     problem->AddParameterBlock(f->sb.data(), kSpeedBiasSize);
   }
+  if (cfg_.time_offset_estimate) problem->AddParameterBlock(&td_.x, 1);
+  if (estimatesRightOffset()) problem->AddParameterBlock(&dtr_.x, 1);
   forEachResidual(with_loss, [&](ceres::CostFunction* cost, ceres::LossFunction* loss,
                                  const std::vector<double*>& params) {
     problem->AddResidualBlock(cost, loss, params);
@@ -525,6 +626,8 @@ void Estimator::solveWindow() {
     index[f->pose.data()] = ws.addState(f->pose.data(), kPoseSize, pose_manifold_.get());
     index[f->sb.data()] = ws.addState(f->sb.data(), kSpeedBiasSize);
   }
+  if (cfg_.time_offset_estimate) index[&td_.x] = ws.addState(&td_.x, 1);
+  if (estimatesRightOffset()) index[&dtr_.x] = ws.addState(&dtr_.x, 1);
   std::vector<std::unique_ptr<ceres::CostFunction>> owned;
   forEachResidual(true, [&](ceres::CostFunction* cost, ceres::LossFunction* loss,
                             const std::vector<double*>& params) {
@@ -556,8 +659,17 @@ void Estimator::solve() {
   ScopedTimer timer(&timers_, "optimization");
   if (cfg_.solver_engine == "gvio") {
     solveWindow();
-    return;
+  } else {
+    solveCeres();
   }
+  if (cfg_.time_offset_estimate) {
+    const double m = cfg_.time_offset_max_abs_s;
+    td_.x = std::clamp(td_.x, -m, m);
+    dtr_.x = std::clamp(dtr_.x, -m, m);
+  }
+}
+
+void Estimator::solveCeres() {
   ceres::Problem::Options po;
   po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
@@ -570,6 +682,8 @@ void Estimator::solve() {
     ordering->AddElementToGroup(f->pose.data(), 1);
     ordering->AddElementToGroup(f->sb.data(), 1);
   }
+  if (cfg_.time_offset_estimate) ordering->AddElementToGroup(&td_.x, 1);
+  if (estimatesRightOffset()) ordering->AddElementToGroup(&dtr_.x, 1);
   ceres::Solver::Options opts;
   opts.minimizer_type = ceres::TRUST_REGION;
   opts.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;

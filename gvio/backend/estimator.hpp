@@ -105,6 +105,12 @@ class Estimator {
   // configured initial prior. False, and nothing changed, without a valid finite newest state.
   bool restartFromLatest();
 
+  // The camera-IMU time offset (s, Kalibr's t_imu = t_cam + offset): the window's estimate
+  // when backend.time_offset.estimate, else the configured initial value.
+  double timeOffset() const { return td_.x; }
+  // The right camera's trigger delay after the left (s; 0 unless estimated).
+  double rightTriggerOffset() const { return dtr_.x; }
+
   const BackendStats& stats() const { return stats_; }
   const TimerRegistry& timers() const { return timers_; }
   const BackendConfig& config() const { return cfg_; }
@@ -134,6 +140,7 @@ class Estimator {
   void createLandmarks(FrameState* f);
   void solve();
   void solveWindow();  // solve() with WindowSolver (backend.solver.engine = gvio)
+  void solveCeres();   // solve() with Ceres (backend.solver.engine = ceres)
   // Every residual block of the window (prior, IMU, bias walk, zero motion, visual), handed to
   // `add` with its loss (nullptr unless with_loss, visual only) and parameter blocks; `add`
   // takes ownership of the cost. One list for both solver engines.
@@ -152,8 +159,14 @@ class Estimator {
   void pruneImu();
   State toState(const FrameState& f) const;
   std::vector<VisualTerm> visualTerms(const Landmark& lm) const;
-  ceres::CostFunction* makeVisualCost(const Landmark& lm, const VisualTerm& v) const;
-  std::vector<double*> visualParams(Landmark& lm, const VisualTerm& v) const;
+  // The visual factor of term v of lm (with the time offset when it is estimated) and its
+  // parameter blocks.
+  ceres::CostFunction* makeVisualCost(Landmark& lm, const VisualTerm& v) const;
+  std::vector<double*> visualParams(Landmark& lm, const VisualTerm& v);
+  // Velocity of an observation (px/s) and of a landmark's host bearing (1/s) as linear
+  // functions of the time offset: v(td) = v0 + td v1.
+  void imageVelocity(const FeatureObservation& o, bool right, Vec2* v0, Vec2* v1) const;
+  void bearingVelocity(const Landmark& lm, Vec3* f0, Vec3* f1) const;
 
   RigCalibration rig_;
   ImuCalibration imu_calib_;  // noise scaled by cfg_.imu_noise_scale
@@ -175,6 +188,22 @@ class Estimator {
   std::deque<std::unique_ptr<FrameState>> window_;
   std::unordered_map<int64_t, Landmark> landmarks_;
   std::unique_ptr<Prior> prior_;
+  // Scalar calibration states of the window: the camera-IMU time offset td (when
+  // cfg_.time_offset_estimate) and the right camera's trigger delay dtr (also
+  // cfg_.time_offset_estimate_right), each with its first estimate once it enters a prior.
+  struct ScalarState {
+    double x = 0.0;
+    bool has_fej = false;
+    double fej = 0.0;
+  };
+  ScalarState td_, dtr_;
+  double frame_dt_ = 0.05;  // smoothed interval between frames (s), for imageVelocity()
+  ScalarState* scalarState(const double* p) {
+    return p == &td_.x ? &td_ : p == &dtr_.x ? &dtr_ : nullptr;
+  }
+  bool estimatesRightOffset() const {
+    return cfg_.time_offset_estimate && cfg_.time_offset_estimate_right;
+  }
 
   BackendStats stats_;
   TimerRegistry timers_;

@@ -37,11 +37,16 @@ struct Estimator::Landmark {
 };
 
 struct Estimator::Prior {
+  // A frame's pose or speed-bias block, or (scalar set, frame null) a scalar state such as
+  // the time offset.
   struct Block {
     FrameState* frame;
     bool is_pose;
-    double* ptr() const { return is_pose ? frame->pose.data() : frame->sb.data(); }
-    int size() const { return is_pose ? kPoseSize : kSpeedBiasSize; }
+    double* scalar = nullptr;
+    double* ptr() const {
+      return scalar ? scalar : is_pose ? frame->pose.data() : frame->sb.data();
+    }
+    int size() const { return scalar ? 1 : is_pose ? kPoseSize : kSpeedBiasSize; }
   };
   std::vector<Block> blocks;
   std::vector<std::vector<double>> x_bar;

@@ -101,6 +101,8 @@ void Estimator::marginalizeOldest() {
     // First-estimate Jacobians: a block already in the prior keeps its linearization point.
     if (!cfg_.marg_fej) {
       v.x0.assign(ptr, ptr + ambient);
+    } else if (const ScalarState* st = scalarState(ptr); st && st->has_fej) {
+      v.x0 = {st->fej};
     } else if (frame && is_pose && frame->has_fej_pose)
       v.x0.assign(frame->fej_pose.begin(), frame->fej_pose.end());
     else if (frame && !is_pose && frame->has_fej_sb)
@@ -148,6 +150,10 @@ void Estimator::marginalizeOldest() {
   for (const auto& f : factors)
     for (double* p : f.params) {
       if (index.count(p)) continue;
+      if (scalarState(p)) {
+        addVar(p, nullptr, false, 1);
+        continue;
+      }
       FrameState* owner = nullptr;
       bool is_pose = false;
       for (auto& w : window_) {
@@ -249,8 +255,13 @@ void Estimator::marginalizeOldest() {
   auto prior = std::make_unique<Prior>();
   for (size_t i = num_marg_vars; i < vars.size(); ++i) {
     MargVar& v = vars[i];
-    prior->blocks.push_back({v.frame, v.is_pose});
     prior->x_bar.push_back(v.x0);
+    if (ScalarState* st = scalarState(v.ptr)) {
+      prior->blocks.push_back({nullptr, false, v.ptr});
+      if (!st->has_fej) st->has_fej = true, st->fej = v.x0[0];
+      continue;
+    }
+    prior->blocks.push_back({v.frame, v.is_pose});
     if (v.is_pose && !v.frame->has_fej_pose) {
       v.frame->has_fej_pose = true;
       std::copy(v.x0.begin(), v.x0.end(), v.frame->fej_pose.begin());
@@ -290,6 +301,10 @@ bool Estimator::latestPoseCovariance(Eigen::Matrix<double, 6, 6>* cov) {
       eo.parameter_blocks.push_back(&lm.inv_depth);
       ++nl;
     }
+  // The time offsets are states too (their uncertainty widens the pose's); the latest
+  // frame's blocks stay the last 15 columns.
+  if (cfg_.time_offset_estimate) eo.parameter_blocks.push_back(&td_.x);
+  if (estimatesRightOffset()) eo.parameter_blocks.push_back(&dtr_.x);
   for (auto& f : window_) {
     eo.parameter_blocks.push_back(f->pose.data());
     eo.parameter_blocks.push_back(f->sb.data());

@@ -178,56 +178,122 @@ ReprojectionFactor::ReprojectionFactor(const CameraModel* camera, const SE3& T_b
       z_(uv),
       sqrt_info_(sqrtInformation<2>(cov)) {}
 
-bool ReprojectionFactor::Evaluate(double const* const* parameters, double* residuals,
-                                  double** jacobians) const {
+namespace {
+
+// The reprojection residual of ReprojectionFactor for a given host bearing f_h and
+// observation z; Jacobians (any may be null) for the host pose, the target pose, the inverse
+// depth and (dr_df, 2x3) the host bearing.
+bool evaluateReprojection(const CameraModel& camera, const SE3& T_b_c0, const SE3& T_c_b,
+                          const Vec3& f_h, const Vec2& z, const Mat2& sqrt_info,
+                          double const* const* parameters, double* residuals, double* j_host,
+                          double* j_target, double* j_rho, Mat23* dr_df) {
   const SE3 T_w_h = poseFromParams(parameters[0]);
   const SE3 T_w_t = poseFromParams(parameters[1]);
   const double rho = parameters[2][0];
   const Mat3 R_wh = T_w_h.rotation(), R_wt = T_w_t.rotation();
-  const Mat3 R_cb = T_c_b_.rotation();
+  const Mat3 R_cb = T_c_b.rotation();
   const Mat3 R_ct = R_cb * R_wt.transpose();  // world -> target camera rotation
 
-  const Vec3 a = T_b_c0_.so3() * f_h_ + rho * T_b_c0_.translation();  // scaled host body pt
+  const Vec3 a = T_b_c0.so3() * f_h + rho * T_b_c0.translation();  // scaled host body pt
   const Vec3 dt_w = T_w_h.translation() - T_w_t.translation();
   const Vec3 w = R_wh * a + rho * dt_w;
   const Vec3 g = R_wt.transpose() * w;
-  const Vec3 q = R_cb * g + rho * T_c_b_.translation();
+  const Vec3 q = R_cb * g + rho * T_c_b.translation();
 
+  const bool want = j_host || j_target || j_rho || dr_df;
   Vec2 uv;
   Mat23 Jpi;
   Eigen::Map<Vec2> res(residuals);
-  if (!camera_->project(q, &uv, jacobians ? &Jpi : nullptr)) {
+  if (!camera.project(q, &uv, want ? &Jpi : nullptr)) {
     // Behind the camera or outside the model: no information (removed by the outlier step).
     res.setZero();
-    if (jacobians) {
-      for (int k = 0; k < 3; ++k) {
-        if (!jacobians[k]) continue;
-        const int n = k < 2 ? 7 : 1;
-        std::fill(jacobians[k], jacobians[k] + 2 * n, 0.0);
-      }
-    }
+    if (j_host) std::fill(j_host, j_host + 14, 0.0);
+    if (j_target) std::fill(j_target, j_target + 14, 0.0);
+    if (j_rho) std::fill(j_rho, j_rho + 2, 0.0);
+    if (dr_df) dr_df->setZero();
     return true;
   }
-  res = sqrt_info_ * (uv - z_);
-  if (!jacobians) return true;
+  res = sqrt_info * (uv - z);
+  if (!want) return true;
 
-  const Mat23 SJ = sqrt_info_ * Jpi;
-  if (jacobians[0]) {
+  const Mat23 SJ = sqrt_info * Jpi;
+  if (j_host) {
     Eigen::Matrix<double, 3, 6> dq;
     dq.leftCols<3>() = R_ct * rho;
     dq.rightCols<3>() = -R_ct * R_wh * so3::hat(a);
-    writeLifted<2>(SJ * dq, parameters[0], jacobians[0]);
+    writeLifted<2>(SJ * dq, parameters[0], j_host);
   }
-  if (jacobians[1]) {
+  if (j_target) {
     Eigen::Matrix<double, 3, 6> dq;
     dq.leftCols<3>() = -R_ct * rho;
     dq.rightCols<3>() = R_cb * so3::hat(g);
-    writeLifted<2>(SJ * dq, parameters[1], jacobians[1]);
+    writeLifted<2>(SJ * dq, parameters[1], j_target);
   }
-  if (jacobians[2]) {
-    const Vec3 dq_drho =
-        R_ct * (R_wh * T_b_c0_.translation() + dt_w) + T_c_b_.translation();
-    Eigen::Map<Vec2>{jacobians[2]} = SJ * dq_drho;
+  if (j_rho) {
+    const Vec3 dq_drho = R_ct * (R_wh * T_b_c0.translation() + dt_w) + T_c_b.translation();
+    Eigen::Map<Vec2>{j_rho} = SJ * dq_drho;
+  }
+  if (dr_df) *dr_df = SJ * R_ct * R_wh * T_b_c0.rotation();
+  return true;
+}
+
+}  // namespace
+
+bool ReprojectionFactor::Evaluate(double const* const* parameters, double* residuals,
+                                  double** jacobians) const {
+  return evaluateReprojection(*camera_, T_b_c0_, T_c_b_, f_h_, z_, sqrt_info_, parameters,
+                              residuals, jacobians ? jacobians[0] : nullptr,
+                              jacobians ? jacobians[1] : nullptr,
+                              jacobians ? jacobians[2] : nullptr, nullptr);
+}
+
+// --------------------------------------------------------------------- ReprojectionTdFactor
+
+ReprojectionTdFactor::ReprojectionTdFactor(const CameraModel* camera, const SE3& T_b_c0,
+                                           const SE3& T_b_c, const Vec3& bearing_h,
+                                           const Vec3& bearing_velocity_h, const Vec2& uv,
+                                           const Vec2& uv_velocity, const Mat2& cov,
+                                           bool right_offset, const Vec3& bearing_velocity_slope,
+                                           const Vec2& uv_velocity_slope)
+    : camera_(camera),
+      T_b_c0_(T_b_c0),
+      T_c_b_(T_b_c.inverse()),
+      f_h_(bearing_h),
+      fdot_h_(bearing_velocity_h),
+      fdot1_(bearing_velocity_slope),
+      z_(uv),
+      zdot_(uv_velocity),
+      zdot1_(uv_velocity_slope),
+      sqrt_info_(sqrtInformation<2>(cov)),
+      right_offset_(right_offset) {
+  set_num_residuals(2);
+  *mutable_parameter_block_sizes() = right_offset ? std::vector<int32_t>{7, 7, 1, 1, 1}
+                                                  : std::vector<int32_t>{7, 7, 1, 1};
+}
+
+bool ReprojectionTdFactor::Evaluate(double const* const* parameters, double* residuals,
+                                    double** jacobians) const {
+  const double td = parameters[3][0];
+  const double td_obs = right_offset_ ? td + parameters[4][0] : td;
+  const bool want_td = jacobians && (jacobians[3] || (right_offset_ && jacobians[4]));
+  // Velocities at this offset (linear in td), corrections td * velocity.
+  const Vec3 fdot = fdot_h_ + td * fdot1_;
+  const Vec2 zdot = zdot_ + td * zdot1_;
+  Mat23 dr_df;
+  evaluateReprojection(*camera_, T_b_c0_, T_c_b_, f_h_ - td * fdot, z_ - td_obs * zdot,
+                       sqrt_info_, parameters, residuals, jacobians ? jacobians[0] : nullptr,
+                       jacobians ? jacobians[1] : nullptr, jacobians ? jacobians[2] : nullptr,
+                       want_td ? &dr_df : nullptr);
+  if (want_td) {
+    // A point that does not project has no information (residual and Jacobians zero).
+    const bool none = Eigen::Map<const Vec2>(residuals).isZero(0.0) && dr_df.isZero(0.0);
+    // d(td_obs * zdot)/d td = zdot + td_obs * zdot1; d(td * fdot)/d td = fdot + td * fdot1.
+    const Vec2 d_td_obs = none ? Vec2::Zero() : Vec2(sqrt_info_ * (zdot + td_obs * zdot1_));
+    if (jacobians[3])
+      Eigen::Map<Vec2>{jacobians[3]} =
+          none ? Vec2::Zero() : Vec2(-dr_df * (fdot + td * fdot1_) + d_td_obs);
+    if (right_offset_ && jacobians[4])
+      Eigen::Map<Vec2>{jacobians[4]} = none ? Vec2::Zero() : Vec2(sqrt_info_ * zdot);
   }
   return true;
 }
@@ -259,6 +325,71 @@ bool StereoReprojectionFactor::Evaluate(double const* const* parameters, double*
   if (jacobians && jacobians[0]) {
     Eigen::Map<Vec2>{jacobians[0]} = sqrt_info_ * Jpi * T_c1_c0_.translation();
   }
+  return true;
+}
+
+// --------------------------------------------------------------- StereoReprojectionTdFactor
+
+StereoReprojectionTdFactor::StereoReprojectionTdFactor(const CameraModel* camera_right,
+                                                       const SE3& T_c1_c0,
+                                                       const Vec3& bearing_h,
+                                                       const Vec3& bearing_velocity_h,
+                                                       const Vec2& uv, const Vec2& uv_velocity,
+                                                       const Mat2& cov, bool right_offset,
+                                                       const Vec3& bearing_velocity_slope,
+                                                       const Vec2& uv_velocity_slope)
+    : camera_(camera_right),
+      T_c1_c0_(T_c1_c0),
+      f_h_(bearing_h),
+      fdot_h_(bearing_velocity_h),
+      fdot1_(bearing_velocity_slope),
+      z_(uv),
+      zdot_(uv_velocity),
+      zdot1_(uv_velocity_slope),
+      sqrt_info_(sqrtInformation<2>(cov)),
+      right_offset_(right_offset) {
+  set_num_residuals(2);
+  *mutable_parameter_block_sizes() =
+      right_offset ? std::vector<int32_t>{1, 1, 1} : std::vector<int32_t>{1, 1};
+}
+
+bool StereoReprojectionTdFactor::Evaluate(double const* const* parameters, double* residuals,
+                                          double** jacobians) const {
+  const double rho = parameters[0][0];
+  const double td = parameters[1][0];
+  const double dtr = right_offset_ ? parameters[2][0] : 0.0;
+  const int nb = right_offset_ ? 3 : 2;
+  const Mat3 R = T_c1_c0_.rotation();
+  const Vec3 fdot = fdot_h_ + td * fdot1_;
+  const Vec2 zdot = zdot_ + td * zdot1_;
+  const double td_obs = td + dtr;
+  const Vec3 q = R * (f_h_ - td * fdot) + rho * T_c1_c0_.translation();
+  Vec2 uv;
+  Mat23 Jpi;
+  Eigen::Map<Vec2> res(residuals);
+  if (!camera_->project(q, &uv, jacobians ? &Jpi : nullptr)) {
+    res.setZero();
+    for (int k = 0; jacobians && k < nb; ++k)
+      if (jacobians[k]) std::fill(jacobians[k], jacobians[k] + 2, 0.0);
+    return true;
+  }
+  res = sqrt_info_ * (uv - (z_ - td_obs * zdot));
+  if (!jacobians) return true;
+  const Mat23 SJ = sqrt_info_ * Jpi;
+  if (jacobians[0]) Eigen::Map<Vec2>{jacobians[0]} = SJ * T_c1_c0_.translation();
+  if (jacobians[1])
+    Eigen::Map<Vec2>{jacobians[1]} =
+        -SJ * R * (fdot + td * fdot1_) + sqrt_info_ * (zdot + td_obs * zdot1_);
+  if (right_offset_ && jacobians[2]) Eigen::Map<Vec2>{jacobians[2]} = sqrt_info_ * zdot;
+  return true;
+}
+
+// ------------------------------------------------------------------------ ScalarPriorFactor
+
+bool ScalarPriorFactor::Evaluate(double const* const* parameters, double* residuals,
+                                 double** jacobians) const {
+  residuals[0] = (parameters[0][0] - mean_) * inv_sigma_;
+  if (jacobians && jacobians[0]) jacobians[0][0] = inv_sigma_;
   return true;
 }
 

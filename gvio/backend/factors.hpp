@@ -83,6 +83,36 @@ class ReprojectionFactor final : public ceres::SizedCostFunction<2, 7, 7, 1> {
   Mat2 sqrt_info_;
 };
 
+// ReprojectionFactor with the camera-IMU time offset td (Kalibr's t_imu = t_cam + td) as a
+// fourth parameter (1). An image stamped t shows the scene at IMU time t + td, so at the
+// state's time t the features were, to first order, at z - td * zdot (zdot: the feature's
+// image velocity, px/s) and the host bearing at f_h - td * fdot_h (fdot_h: its bearing
+// velocity, 1/s), as VINS-Fusion corrects its observations:
+//   r(td) = S (pi(q(f_h - td fdot_h)) - (z - td zdot)).
+// The velocities may depend linearly on the offset they correct for (zdot = zdot0 + td zdot1,
+// fdot_h likewise: the mean velocity over [t, t + td] from backward and forward differences),
+// which makes the corrections quadratic in td; residual and Jacobian are exact for that.
+// With `right_offset` (an observation of the right camera) a fifth parameter dtr (1), the
+// right camera's trigger delay after the left, shifts the observation by td + dtr instead.
+class ReprojectionTdFactor final : public ceres::CostFunction {
+ public:
+  ReprojectionTdFactor(const CameraModel* camera, const SE3& T_b_c0, const SE3& T_b_c,
+                       const Vec3& bearing_h, const Vec3& bearing_velocity_h, const Vec2& uv,
+                       const Vec2& uv_velocity, const Mat2& cov, bool right_offset = false,
+                       const Vec3& bearing_velocity_slope = Vec3::Zero(),
+                       const Vec2& uv_velocity_slope = Vec2::Zero());
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override;
+
+ private:
+  const CameraModel* camera_;
+  SE3 T_b_c0_, T_c_b_;
+  Vec3 f_h_, fdot_h_, fdot1_;
+  Vec2 z_, zdot_, zdot1_;
+  Mat2 sqrt_info_;
+  bool right_offset_;
+};
+
 // The host frame's own right-camera observation: q = R_c1c0 f + rho t_c1c0. Parameter:
 // inverse depth (1). Constrains depth through the stereo baseline.
 class StereoReprojectionFactor final : public ceres::SizedCostFunction<2, 1> {
@@ -98,6 +128,40 @@ class StereoReprojectionFactor final : public ceres::SizedCostFunction<2, 1> {
   Vec3 f_h_;
   Vec2 z_;
   Mat2 sqrt_info_;
+};
+
+// StereoReprojectionFactor with the time offset td as a second parameter (1) and, with
+// `right_offset`, the right camera's trigger delay dtr as a third: the host's (left) bearing
+// at f_h - td fdot_h, its right observation at z - (td + dtr) zdot (ReprojectionTdFactor).
+class StereoReprojectionTdFactor final : public ceres::CostFunction {
+ public:
+  StereoReprojectionTdFactor(const CameraModel* camera_right, const SE3& T_c1_c0,
+                             const Vec3& bearing_h, const Vec3& bearing_velocity_h,
+                             const Vec2& uv, const Vec2& uv_velocity, const Mat2& cov,
+                             bool right_offset = false,
+                             const Vec3& bearing_velocity_slope = Vec3::Zero(),
+                             const Vec2& uv_velocity_slope = Vec2::Zero());
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override;
+
+ private:
+  const CameraModel* camera_;
+  SE3 T_c1_c0_;
+  Vec3 f_h_, fdot_h_, fdot1_;
+  Vec2 z_, zdot_, zdot1_;
+  Mat2 sqrt_info_;
+  bool right_offset_;
+};
+
+// A prior on one scalar parameter: r = (x - mean) / sigma.
+class ScalarPriorFactor final : public ceres::SizedCostFunction<1, 1> {
+ public:
+  ScalarPriorFactor(double mean, double sigma) : mean_(mean), inv_sigma_(1.0 / sigma) {}
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override;
+
+ private:
+  double mean_, inv_sigma_;
 };
 
 // A linear(ized) prior on a set of pose / speed-bias blocks (paper eq. 11, first term):

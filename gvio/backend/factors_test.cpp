@@ -221,6 +221,114 @@ TEST(Factors, StereoReprojectionFactorJacobian) {
   EXPECT_LT(r.norm(), 1e-9);
 }
 
+// The time-offset factors: Jacobians (the offset included) against central differences; at
+// td = 0 they equal the plain factors; and they mean what they say: a camera moving at
+// constant velocity whose images are stamped `td` late (t_imu = t_cam + td) is explained
+// exactly, to first order, by that td and the features' true image velocities.
+TEST(Factors, ReprojectionTdFactorJacobiansAndMeaning) {
+  const RigCalibration rig = eurocRig();
+  const auto& st = rig.stereo;
+  const SE3 T_w_h(so3::expQuat(Vec3(0.1, -0.2, 0.3)), Vec3(0.2, -0.1, 1.0));
+  // Body velocity (world) and angular velocity (body) of the target frame; the host (an
+  // earlier frame) moved otherwise, so the offset shows in their relative pose.
+  const Vec3 v_w(0.8, -0.3, 0.2), w_b(0.3, -0.5, 0.4);
+  const Vec3 v_w_h(-0.4, 0.2, 0.1), w_b_h(-0.2, 0.3, -0.1);
+  const SE3 T_w_t = T_w_h * SE3(so3::expQuat(Vec3(0.03, 0.05, -0.04)), Vec3(0.2, 0.1, -0.1));
+  auto at = [&](const SE3& T, double dt) {  // the pose dt seconds later
+    const bool host = &T == &T_w_h;
+    return SE3(T.so3() * so3::expQuat((host ? w_b_h : w_b) * dt),
+               T.translation() + (host ? v_w_h : v_w) * dt);
+  };
+  const Vec3 f = Vec3(0.2, -0.1, 1.0).normalized();
+  const double rho = 0.25;
+  const Vec3 p_w = T_w_h * (st.T_b_c(0) * Vec3(f / rho));
+  const double td = 0.02, h = 1e-5;
+  for (int cam = 0; cam < 2; ++cam) {
+    // Observations taken at IMU time t + td, stamped t; velocities by central differences.
+    auto proj = [&](const SE3& T_w_b, int c) {
+      Vec2 uv;
+      EXPECT_TRUE(st.camera(c).project((T_w_b * st.T_b_c(c)).inverse() * p_w, &uv));
+      return uv;
+    };
+    auto bearing = [&](double dt) {
+      const Vec3 q = (at(T_w_h, dt) * st.T_b_c(0)).inverse() * p_w;
+      return Vec3(q.normalized());
+    };
+    const Vec2 z = proj(at(T_w_t, td), cam);
+    const Vec2 zdot = (proj(at(T_w_t, td + h), cam) - proj(at(T_w_t, td - h), cam)) / (2 * h);
+    const Vec3 fh = bearing(td);
+    const Vec3 fdot = (bearing(td + h) - bearing(td - h)) / (2 * h);
+    // The landmark along the observed (late) bearing: its inverse depth at time td.
+    const double rho_td = 1.0 / ((at(T_w_h, td) * st.T_b_c(0)).inverse() * p_w).norm();
+    Mat2 cov;
+    cov << 0.5, 0.1, 0.1, 0.8;
+    ReprojectionTdFactor fac(&st.camera(cam), st.T_b_c(0), st.T_b_c(cam), fh, fdot, z, zdot, cov);
+    checkJacobians(fac, {poseVec(T_w_h), poseVec(T_w_t), {rho_td}, {0.013}},
+                   {Block::kPose, Block::kPose, Block::kEuclidean, Block::kEuclidean}, 1e-5);
+    ReprojectionTdFactor with_dtr(&st.camera(cam), st.T_b_c(0), st.T_b_c(cam), fh, fdot, z,
+                                  zdot, cov, true);
+    checkJacobians(with_dtr, {poseVec(T_w_h), poseVec(T_w_t), {rho_td}, {0.013}, {0.004}},
+                   {Block::kPose, Block::kPose, Block::kEuclidean, Block::kEuclidean,
+                    Block::kEuclidean}, 1e-5);
+    // Velocities linear in the offset (quadratic corrections): exact Jacobians too.
+    ReprojectionTdFactor sloped(&st.camera(cam), st.T_b_c(0), st.T_b_c(cam), fh, fdot, z, zdot,
+                                cov, true, Vec3(3.0, -2.0, 1.0), Vec2(900.0, -400.0));
+    checkJacobians(sloped, {poseVec(T_w_h), poseVec(T_w_t), {rho_td}, {0.013}, {0.004}},
+                   {Block::kPose, Block::kPose, Block::kEuclidean, Block::kEuclidean,
+                    Block::kEuclidean}, 1e-5);
+    std::vector<double> a = poseVec(T_w_h), b = poseVec(T_w_t), c = {rho_td}, d = {0.0};
+    const double* p[4] = {a.data(), b.data(), c.data(), d.data()};
+    Vec2 r_td0, r_plain, r_true;
+    fac.Evaluate(p, r_td0.data(), nullptr);
+    ReprojectionFactor plain(&st.camera(cam), st.T_b_c(0), st.T_b_c(cam), fh, z, cov);
+    plain.Evaluate(p, r_plain.data(), nullptr);
+    EXPECT_LT((r_td0 - r_plain).norm(), 1e-12);
+    d[0] = td;
+    fac.Evaluate(p, r_true.data(), nullptr);
+    // Without the offset the residual is several pixels; with it, second order only.
+    EXPECT_GT(r_td0.norm(), 2.0) << cam;
+    EXPECT_LT(r_true.norm(), 0.05 * r_td0.norm()) << cam;
+  }
+}
+
+TEST(Factors, StereoReprojectionTdFactorJacobiansAndMeaning) {
+  const RigCalibration rig = eurocRig();
+  const auto& st = rig.stereo;
+  const Vec3 f = Vec3(-0.3, 0.1, 1.0).normalized();
+  const Vec3 fdot(0.4, -0.2, 0.1);
+  Vec2 uv;
+  ASSERT_TRUE(st.camera(1).project(st.T_c1_c0() * Vec3(f * 3.0), &uv));
+  const Vec2 zdot(120.0, -40.0);
+  StereoReprojectionTdFactor fac(&st.camera(1), st.T_c1_c0(), f, fdot, uv, zdot,
+                                 Mat2::Identity() * 0.25, true);
+  StereoReprojectionTdFactor no_dtr(&st.camera(1), st.T_c1_c0(), f, fdot, uv, zdot,
+                                    Mat2::Identity() * 0.25);
+  checkJacobians(no_dtr, {{1.0 / 3.0}, {0.02}}, {Block::kEuclidean, Block::kEuclidean}, 1e-6);
+  StereoReprojectionTdFactor sloped(&st.camera(1), st.T_c1_c0(), f, fdot, uv, zdot,
+                                    Mat2::Identity() * 0.25, true, Vec3(2.0, 1.0, -1.0),
+                                    Vec2(700.0, 300.0));
+  checkJacobians(sloped, {{1.0 / 3.0}, {0.02}, {0.004}},
+                 {Block::kEuclidean, Block::kEuclidean, Block::kEuclidean}, 1e-6);
+  checkJacobians(fac, {{1.0 / 3.0}, {0.02}, {0.004}},
+                 {Block::kEuclidean, Block::kEuclidean, Block::kEuclidean}, 1e-6);
+  std::vector<double> rho = {1.0 / 3.0}, td = {0.0}, dtr = {0.0};
+  const double* p[3] = {rho.data(), td.data(), dtr.data()};
+  Vec2 r;
+  fac.Evaluate(p, r.data(), nullptr);
+  EXPECT_LT(r.norm(), 1e-9);  // td = dtr = 0: the plain stereo factor
+  // The trigger delay moves the right observation along its velocity: 5 ms at 120 px/s.
+  dtr[0] = 0.005;
+  fac.Evaluate(p, r.data(), nullptr);
+  EXPECT_NEAR(r[0], 2.0 * 0.005 * 120.0, 1e-9);  // whitened: sigma 0.5 px
+  ScalarPriorFactor prior(0.01, 0.005);
+  checkJacobians(prior, {{0.03}}, {Block::kEuclidean}, 1e-9);
+  std::vector<double> x = {0.03};
+  const double* px[1] = {x.data()};
+  double rp;
+  prior.Evaluate(px, &rp, nullptr);
+  EXPECT_NEAR(rp, 4.0, 1e-12);
+}
+
 TEST(Factors, LinearPriorFactorJacobianAndValue) {
   std::mt19937 g(5);
   const auto x0 = poseVec(randomPose(&g));

@@ -30,6 +30,15 @@ struct FeatureObservation {
   Mat2 cov_right = Mat2::Identity();
   StereoSource right_source = StereoSource::kNone;
   double uncertainty = -1.0;  // normalized sigma_hat in [0,1] of the right match; -1 if none
+  // Image velocities (px/s) by differences to the previous frame's observation (backward)
+  // and to the next one's (forward, once that frame arrived); filled by the back-end
+  // (Estimator), which corrects observations for the camera-IMU time offset.
+  bool has_velocity = false;  // backward
+  bool has_forward = false;
+  Vec2 vel_left = Vec2::Zero();
+  Vec2 vel_right = Vec2::Zero();
+  Vec2 fwd_left = Vec2::Zero();
+  Vec2 fwd_right = Vec2::Zero();
 };
 
 struct FrameObservations {

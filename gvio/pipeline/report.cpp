@@ -89,6 +89,19 @@ nlohmann::json makeRunReport(const RunResult& r, const ConfigSchema& config,
   j["segments"] = r.segments;
   j["continued_restarts"] = r.continued_restarts;
   j["initialization"] = {{"method", r.init_method}, {"time_s", r.init_time_s}};
+  {
+    nlohmann::json hist = nlohmann::json::array();
+    for (const auto& [t, td] : r.time_offset_history) hist.push_back({t, td});
+    j["calibration"] = {
+        {"time_offset_s", r.time_offset_known_s + r.time_offset_s},
+        {"time_offset_estimated", r.time_offset_estimated},
+        {"time_offset_known_s", r.time_offset_known_s},
+        {"time_offset_online_s", r.time_offset_s},
+        {"time_offset_history", hist},
+        {"right_trigger_offset_s", r.right_trigger_offset_s},
+        {"convention", "Kalibr: t_imu = t_cam + time_offset_s; history: [s since the first "
+                       "frame, online estimate]"}};
+  }
   j["wall_s"] = r.wall_s;
   j["fps"] = r.wall_s > 0 ? r.frames_processed / r.wall_s : 0.0;
   j["peak_memory_mib"] = r.peak_memory_mib;
@@ -213,6 +226,14 @@ std::string runSummary(const RunResult& r, const AteResult* ate) {
                 r.init_method.empty() ? "never" : r.init_method.c_str(), r.init_time_s, r.wall_s,
                 r.wall_s > 0 ? r.frames_processed / r.wall_s : 0.0, r.peak_memory_mib);
   s += buf;
+  if (r.time_offset_estimated || r.time_offset_known_s != 0.0) {
+    std::snprintf(buf, sizeof(buf),
+                  "camera-IMU time offset: %+.2f ms (%s), right camera delay %+.2f ms\n",
+                  1e3 * (r.time_offset_known_s + r.time_offset_s),
+                  r.time_offset_estimated ? "estimated online" : "given",
+                  1e3 * r.right_trigger_offset_s);
+    s += buf;
+  }
   s += std::string("status: ") + (r.success ? "SUCCESS" : "FAILED") +
        " (poses for >= success_min_ratio of the frames)\n";
   const RunHealth h =

@@ -107,6 +107,11 @@ class BackendWorker {
         result_->init_time_s = nsToSec(obs.t - first_frame_t_);
       }
       result_->trajectory.push_back({obs.t, stitcher_.apply(s.T_w_b)});
+      result_->time_offset_s = est_.timeOffset();
+      result_->right_trigger_offset_s = est_.rightTriggerOffset();
+      auto& hist = result_->time_offset_history;
+      const double t_s = nsToSec(obs.t - first_frame_t_);
+      if (hist.empty() || t_s >= hist.back().first + 1.0) hist.push_back({t_s, est_.timeOffset()});
       maybeMap(item, result_->trajectory.back().T_w_b);
       b_g_ = s.b_g;
     } else {
@@ -359,6 +364,8 @@ RunResult Runner::run(DatasetReader& reader, const std::atomic<bool>* stop) {
   const auto t_start = std::chrono::steady_clock::now();
   const PipelineConfig& pc = cfg_.pipeline;
   result.frames_total = framesToRun(pc, reader);
+  result.time_offset_estimated = cfg_.backend.time_offset_estimate;
+  result.time_offset_s = cfg_.backend.time_offset_initial_s;
 
   Frontend frontend = makeFrontend();
   if (cfg_.mapping.enabled)

@@ -41,6 +41,14 @@ struct RunResult {
   RunHealth health;
   std::string init_method;       // "standstill" | "moving" | "" (never initialized)
   double init_time_s = -1.0;     // seconds of data from the first frame to the first pose
+  // Camera-IMU time offset (s, t_imu = t_cam + offset): the dataset's known offset (applied
+  // to the image stamps), the back-end's online estimate on top of it, and that estimate's
+  // history (time, value) once a second. time_offset_estimated: backend.time_offset.estimate.
+  bool time_offset_estimated = false;
+  double time_offset_known_s = 0.0;
+  double time_offset_s = 0.0;
+  double right_trigger_offset_s = 0.0;  // the right camera's estimated delay after the left
+  std::vector<std::pair<double, double>> time_offset_history;
   double wall_s = 0.0;
   double peak_memory_mib = 0.0;
   FrontendStats frontend;        // accumulated counts
