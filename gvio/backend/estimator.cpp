@@ -531,9 +531,15 @@ void Estimator::imageVelocity(const FeatureObservation& o, bool right, Vec2* v0,
 }
 
 void Estimator::bearingVelocity(const Landmark& lm, Vec3* f0, Vec3* f1) const {
+  auto h = lm.host->obs.find(lm.id);
+  const bool forward = h != lm.host->obs.end() && h->second.has_forward;
+  if (lm.bv_valid && lm.bv_forward == forward && lm.bv_frame_dt == frame_dt_) {
+    *f0 = lm.bv_f0;
+    *f1 = lm.bv_f1;
+    return;
+  }
   f0->setZero();
   f1->setZero();
-  auto h = lm.host->obs.find(lm.id);
   if (h == lm.host->obs.end()) return;
   Vec2 v0, v1;
   imageVelocity(h->second, false, &v0, &v1);
@@ -548,6 +554,11 @@ void Estimator::bearingVelocity(const Landmark& lm, Vec3* f0, Vec3* f1) const {
   };
   dir(v0, f0);
   dir(v1, f1);
+  lm.bv_valid = true;
+  lm.bv_forward = forward;
+  lm.bv_frame_dt = frame_dt_;
+  lm.bv_f0 = *f0;
+  lm.bv_f1 = *f1;
 }
 
 ceres::CostFunction* Estimator::makeVisualCost(Landmark& lm, const VisualTerm& v) const {

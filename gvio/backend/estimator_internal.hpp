@@ -34,6 +34,12 @@ struct Estimator::Landmark {
   FrameState* host = nullptr;
   Vec3 bearing = Vec3::UnitZ();  // unit, host left camera
   double inv_depth = 1.0;
+  // Cache of Estimator::bearingVelocity (the same for every visual term of the landmark):
+  // valid while the host observation's forward velocity and the frame interval are as when
+  // it was computed.
+  mutable bool bv_valid = false, bv_forward = false;
+  mutable double bv_frame_dt = 0.0;
+  mutable Vec3 bv_f0 = Vec3::Zero(), bv_f1 = Vec3::Zero();
 };
 
 struct Estimator::Prior {
