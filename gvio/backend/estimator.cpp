@@ -148,6 +148,21 @@ State Estimator::latestState() const {
   return toState(*window_.back());
 }
 
+std::vector<std::pair<int64_t, Vec3>> Estimator::landmarkPositions(int min_frames) const {
+  std::vector<std::pair<int64_t, Vec3>> out;
+  out.reserve(landmarks_.size());
+  const SE3& T_b_c0 = rig_.stereo.T_b_c(0);
+  for (const auto& [id, lm] : landmarks_) {
+    if (!lm.host || !(lm.inv_depth > 0.0) || !std::isfinite(lm.inv_depth)) continue;
+    int seen = 0;
+    for (const auto& f : window_) seen += f->obs.count(id) ? 1 : 0;
+    if (seen < min_frames) continue;
+    const SE3 T_w_c = poseFromParams(lm.host->pose.data()) * T_b_c0;
+    out.emplace_back(id, T_w_c * (lm.bearing / lm.inv_depth));
+  }
+  return out;
+}
+
 State Estimator::addFrame(const FrameObservations& obs) {
   ++stats_.frames;
   if (first_data_t_ < 0) first_data_t_ = obs.t;

@@ -116,6 +116,11 @@ class Estimator {
   const BackendConfig& config() const { return cfg_; }
   std::vector<State> windowStates() const;
   State latestState() const;
+  // The window's landmarks in the world frame (id, position): those with a positive finite
+  // inverse depth observed by at least `min_frames` frames of the window (a landmark seen
+  // only by its host's stereo pair has the depth of one disparity); for the run's sparse map
+  // (landmarks.ply) and the report's 3D view.
+  std::vector<std::pair<int64_t, Vec3>> landmarkPositions(int min_frames = 1) const;
   // 6x6 covariance of the latest pose in the tangent (dt_w, dphi_b), R = R_est Exp(dphi),
   // from the window's Gauss-Newton Hessian at the current estimate (robustified Jacobians,
   // landmarks Schur-eliminated, prior included). Computed on demand (~10 ms for 25 states).

@@ -14,6 +14,7 @@
 #include "gvio/pipeline/report.hpp"
 #include "gvio/pipeline/runner.hpp"
 #include "gvio/sim/simulator.hpp"
+#include "gvio/sim/world.hpp"
 
 namespace gvio {
 namespace {
@@ -86,6 +87,40 @@ TEST(Pipeline, CleanRoomSequenceIsAccurate) {
   EXPECT_LT(ate.trans_m.rmse, 0.05);
   EXPECT_EQ(r.init_method, "standstill");
   EXPECT_LT(r.init_time_s, 1.0);
+
+  // The per-frame record (frames.csv, the report's plots) agrees with the totals.
+  ASSERT_EQ(r.frame_log.size(), r.frames_processed);
+  size_t posed = 0, first = 0, restarts = 0;
+  long features = 0, accepted = 0;
+  for (const FrameRecord& f : r.frame_log) {
+    posed += f.has_pose;
+    first += f.first_pose;
+    restarts += f.restart;
+    features += f.frontend.features;
+    accepted += f.frontend.stereo.accepted;
+    EXPECT_GE(f.backend_ms, 0.0);
+  }
+  EXPECT_EQ(posed, r.frames_with_pose);
+  EXPECT_EQ(first, 1u);
+  EXPECT_EQ(restarts, size_t(r.failures));
+  EXPECT_EQ(features, r.frontend.features);
+  EXPECT_EQ(accepted, r.frontend.stereo.accepted);
+  EXPECT_NEAR(nsToSec(r.frame_log.front().t) + r.init_time_s,
+              nsToSec(std::find_if(r.frame_log.begin(), r.frame_log.end(),
+                                   [](const FrameRecord& f) { return f.first_pose; })->t),
+              1e-6);
+  // The sparse map: aligned into the truth's frame, the landmarks lie inside the simulated
+  // room (its walls, floor and ceiling bound the geometry; 0.3 m slack). A wrong frame, a
+  // wrong segment transform or a wrong depth convention puts most of them outside. Measured:
+  // 1011 landmarks (seen by >= 6 frames), 89.9% inside; the others lie a median 2.7 m beyond
+  // the walls of this 19.6 m hall (far points; docs/report.md).
+  const sim::Aabb room = sim::makeWorld(sim::SceneKind::kRoom, o.seed).extent;
+  ASSERT_GT(r.landmarks.size(), 500u);
+  size_t inside = 0;
+  for (const auto& [id, p] : r.landmarks) inside += room.contains(ate.T_gt_est.apply(p), -0.3);
+  std::printf("clean room 20 s: %zu landmarks, %.1f%% inside the room\n", r.landmarks.size(),
+              100.0 * inside / r.landmarks.size());
+  EXPECT_GT(double(inside), 0.85 * r.landmarks.size());
 }
 
 // Bit-identical: every stamp and every double of every pose.

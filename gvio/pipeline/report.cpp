@@ -1,6 +1,8 @@
 #include "gvio/pipeline/report.hpp"
 
+#include <algorithm>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -158,6 +160,44 @@ void tryWrite(const std::string& path, std::string* written, std::vector<std::st
 
 }  // namespace
 
+std::string framesCsv(const std::vector<FrameRecord>& frames) {
+  std::string out =
+      "t_s,pose,first_pose,restart,features,tracked,new,with_right,stereo_checked,"
+      "stereo_accepted,rej_uncertainty,rej_epipolar,rej_depth,rej_invalid,frontend_ms,"
+      "backend_ms\n";
+  char buf[320];
+  for (const FrameRecord& f : frames) {
+    const FrontendStats& s = f.frontend;
+    std::snprintf(buf, sizeof(buf), "%.9f,%d,%d,%d,%d,%d,%d,%d,%d,%d,%d,%d,%d,%d,%.3f,%.3f\n",
+                  nsToSec(f.t), f.has_pose, f.first_pose, f.restart, s.features, s.tracked_left,
+                  s.new_features, s.with_right, s.stereo.checked, s.stereo.accepted,
+                  s.stereo.rejected_uncertainty, s.stereo.rejected_epipolar,
+                  s.stereo.rejected_depth, s.stereo.invalid, s.total_ms, f.backend_ms);
+    out += buf;
+  }
+  return out;
+}
+
+void writeLandmarksPly(const std::string& path, const std::unordered_map<int64_t, Vec3>& lms) {
+  std::vector<int64_t> ids;
+  ids.reserve(lms.size());
+  for (const auto& kv : lms) ids.push_back(kv.first);
+  std::sort(ids.begin(), ids.end());
+  std::string bytes = "ply\nformat binary_little_endian 1.0\ncomment gvio landmarks (world)\n"
+                      "element vertex " + std::to_string(ids.size()) +
+                      "\nproperty float x\nproperty float y\nproperty float z\nend_header\n";
+  const size_t header = bytes.size();
+  bytes.resize(header + ids.size() * 12);
+  char* p = bytes.data() + header;
+  for (int64_t id : ids) {  // the hosts gvio supports are little endian (x86-64, arm64)
+    const Vec3& x = lms.at(id);
+    const float v[3] = {float(x.x()), float(x.y()), float(x.z())};
+    std::memcpy(p, v, sizeof(v));
+    p += sizeof(v);
+  }
+  writeFileAtomic(path, bytes);
+}
+
 RunOutputs writeRunOutputs(const std::string& out_dir, const RunResult& r,
                            const ConfigSchema& config, const std::string& dataset,
                            const std::string& gt_path) {
@@ -174,6 +214,10 @@ RunOutputs writeRunOutputs(const std::string& out_dir, const RunResult& r,
   if (r.interrupted) header.push_back("partial: true (" + partialReason(r) + ")");
   tryWrite(in_out("trajectory.txt"), &o.trajectory, &o.errors,
            [&] { writeTumTrajectory(in_out("trajectory.txt"), r.trajectory, header); });
+  tryWrite(in_out("frames.csv"), &o.frames, &o.errors,
+           [&] { writeFileAtomic(in_out("frames.csv"), framesCsv(r.frame_log)); });
+  tryWrite(in_out("landmarks.ply"), &o.landmarks, &o.errors,
+           [&] { writeLandmarksPly(in_out("landmarks.ply"), r.landmarks); });
 
   std::string eval_error;
   if (!gt_path.empty()) {

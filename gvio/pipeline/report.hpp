@@ -20,12 +20,22 @@ nlohmann::json makeRunReport(const RunResult& r, const ConfigSchema& config,
                              const std::string& dataset, const AteResult* ate);
 
 struct RunOutputs {
-  std::string trajectory, report, config, eval_json, plot, map;  // paths written ("" if not)
+  // Paths written ("" if not).
+  std::string trajectory, report, config, eval_json, plot, map, frames, landmarks, html;
   std::optional<AteResult> ate;
   // Files that could not be written (full disk, folder not writable), one message each
   // naming the file; their paths above stay "".
   std::vector<std::string> errors;
 };
+
+// frames.csv: one row per processed frame (FrameRecord), the header names the columns:
+//   t_s (the frame's stamp, 9 decimals), pose (1: a tracking pose), first_pose, restart,
+//   features, tracked, new, with_right, stereo_checked, stereo_accepted, rej_uncertainty,
+//   rej_epipolar, rej_depth, rej_invalid, frontend_ms, backend_ms.
+std::string framesCsv(const std::vector<FrameRecord>& frames);
+// landmarks.ply: the back-end's sparse map (RunResult::landmarks), binary little-endian
+// float x y z per vertex, sorted by landmark id.
+void writeLandmarksPly(const std::string& path, const std::unordered_map<int64_t, Vec3>& lms);
 
 // Why a partial run stopped: the error that ended it, or the interruption (SIGINT/SIGTERM).
 std::string partialReason(const RunResult& r);

@@ -26,6 +26,7 @@ struct BackendItem {
   std::vector<ImuSample> imu;
   FrameObservations obs;
   bool has_frame = false;
+  FrontendStats frontend;  // the front-end's counts for this frame
   StereoFrame images;  // only when mapping (cv::Mat shares the pixels, no copy)
 };
 
@@ -66,6 +67,8 @@ class SegmentStitcher {
     have_last_ = true;
     return out;
   }
+  // The current segment's correction (estimator world -> stitched world).
+  const SE3& transform() const { return fix_; }
 
  private:
   SE3 fix_, last_;
@@ -98,15 +101,24 @@ class BackendWorker {
     for (const auto& f : obs.features) stereo += f.has_right ? 1 : 0;
     poor_frames_ = stereo < cfg_.pipeline.lost_min_features ? poor_frames_ + 1 : 0;
 
+    FrameRecord rec;
+    rec.t = obs.t;
+    rec.frontend = item.frontend;
+    const auto t0 = std::chrono::steady_clock::now();
     const State s = est_.addFrame(obs);
+    rec.backend_ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     const EstimatorStatus st = est_.status();
     const bool finite = s.T_w_b.translation().allFinite() && s.v_w.allFinite();
     if (s.valid && finite && st == EstimatorStatus::kTracking) {
       if (result_->init_method.empty()) {
         result_->init_method = est_.stats().init_method;
         result_->init_time_s = nsToSec(obs.t - first_frame_t_);
+        rec.first_pose = true;
       }
+      rec.has_pose = true;
       result_->trajectory.push_back({obs.t, stitcher_.apply(s.T_w_b)});
+      if (++posed_frames_ % kLandmarkEvery == 0) recordLandmarks();
       result_->time_offset_s = est_.timeOffset();
       result_->right_trigger_offset_s = est_.rightTriggerOffset();
       auto& hist = result_->time_offset_history;
@@ -117,6 +129,7 @@ class BackendWorker {
     } else {
       ++result_->frames_lost;
     }
+    const int failures_before = result_->failures;
     if (st == EstimatorStatus::kLost || st == EstimatorStatus::kDiverged || (s.valid && !finite)) {
       restart(std::string("estimator ") + (finite ? toString(st) : "produced NaN"),
               st == EstimatorStatus::kLost && finite);
@@ -125,6 +138,8 @@ class BackendWorker {
                   " stereo features for " + std::to_string(poor_frames_) + " frames",
               true);
     }
+    rec.restart = result_->failures != failures_before;
+    result_->frame_log.push_back(rec);
     std::lock_guard<std::mutex> lock(bias_mutex_);
     bias_after_.push_back(b_g_);
     bias_cv_.notify_all();
@@ -171,6 +186,7 @@ class BackendWorker {
   void finish() {
     result_->timers.merge(est_.timers(), "backend.");
     addStats();
+    recordLandmarks();
   }
 
  private:
@@ -178,6 +194,7 @@ class BackendWorker {
   // (pipeline.restart_continue); anything else starts from scratch in a stitched segment.
   void restart(const std::string& why, bool lost = false) {
     if (!est_.initialized()) return;  // nothing to lose yet
+    recordLandmarks();
     ++result_->failures;
     result_->timers.merge(est_.timers(), "backend.");
     addStats();
@@ -193,6 +210,16 @@ class BackendWorker {
       ++result_->segments;
     }
     poor_frames_ = 0;
+  }
+
+  // The window's landmarks into the run's sparse map (the latest estimate of each), in the
+  // stitched frame: those seen by kLandmarkMinFrames frames. Every kLandmarkEvery posed
+  // frames, before a restart and at the end.
+  void recordLandmarks() {
+    if (!est_.initialized()) return;
+    const SE3& fix = stitcher_.transform();
+    for (const auto& [id, p_w] : est_.landmarkPositions(kLandmarkMinFrames))
+      if (p_w.allFinite()) result_->landmarks[id] = fix * p_w;
   }
 
   // The estimator's counts restart with each segment: sum them up.
@@ -211,6 +238,9 @@ class BackendWorker {
   SegmentStitcher stitcher_;
   TimeNs last_imu_t_ = -1, last_frame_t_ = -1, first_frame_t_ = -1;
   int poor_frames_ = 0;
+  static constexpr long kLandmarkEvery = 4;
+  static constexpr int kLandmarkMinFrames = 6;  // seen from 3 poses: depth from parallax
+  long posed_frames_ = 0;
   SE3 last_mapped_;
   bool mapped_any_ = false;
   Vec3 b_g_ = Vec3::Zero();  // back-end thread only
@@ -346,6 +376,7 @@ struct FrameFeeder {
                         backend.gyroBiasAfter(k - pc.gyro_bias_lag_frames), stereo.T_b_c(0));
     }
     pending.obs = frontend.process(ev.frame, prior);
+    pending.frontend = frontend.lastStats();
     pending.has_frame = true;
     if (result.mapper) pending.images = ev.frame;
     prev_frame_t = ev.frame.t;

@@ -9,6 +9,7 @@
 #include <atomic>
 #include <memory>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 #include "gvio/core/calibration.hpp"
@@ -21,6 +22,16 @@
 #include "gvio/pipeline/system_config.hpp"
 
 namespace gvio {
+
+// What happened in one processed frame: frames.csv and the report's per-frame plots.
+struct FrameRecord {
+  TimeNs t = 0;
+  bool has_pose = false;  // the frame got a tracking pose
+  bool first_pose = false;  // the run's first pose (initialization done)
+  bool restart = false;   // the estimator restarted after this frame
+  FrontendStats frontend;  // this frame's counts and stage times
+  double backend_ms = 0.0;  // Estimator::addFrame
+};
 
 struct RunResult {
   std::vector<StampedPose> trajectory;  // body in world, one per frame with a pose
@@ -54,6 +65,10 @@ struct RunResult {
   FrontendStats frontend;        // accumulated counts
   TimerRegistry timers;          // "frontend.*", "backend.*", "pipeline.frame"
   std::vector<std::string> dataset_warnings;
+  std::vector<FrameRecord> frame_log;  // one per processed frame, in order
+  // The back-end's sparse map: every landmark's last window estimate (world frame of the
+  // stitched trajectory), by feature id.
+  std::unordered_map<int64_t, Vec3> landmarks;
   // With mapping.enabled: the uncertainty-aware Gaussian map of the mapped frames.
   std::shared_ptr<GaussianMapper> mapper;
   int mapped_frames = 0;
