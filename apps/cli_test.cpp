@@ -326,4 +326,25 @@ TEST_F(Cli, DegenerateSim3EvaluationIsAnError) {
       0);
 }
 
+// gvio view: what is wrong is named in one line; without the page's libraries a run still
+// writes everything else and says, in one warning, which file is missing.
+TEST_F(Cli, ViewAndReportHtmlNameWhatIsMissing) {
+  EXPECT_ONE_LINE_ERROR(gvio("view " + (dir_ / "nowhere").string()), "nowhere: not a folder");
+  fs::create_directories(dir_ / "empty");
+  EXPECT_ONE_LINE_ERROR(gvio("view " + (dir_ / "empty").string()), "not a gvio run folder");
+  const fs::path ds = dataset(20);
+  const Result r = gvio(run(ds, dir_ / "out"), "GVIO_WEB_DIR=" + (dir_ / "noweb").string() + " ");
+  EXPECT_TRUE(r.code == 0 || r.code == 3) << r.err;
+  EXPECT_TRUE(fs::exists(dir_ / "out/trajectory.txt"));
+  EXPECT_TRUE(fs::exists(dir_ / "out/frames.csv"));
+  EXPECT_FALSE(fs::exists(dir_ / "out/report.html"));
+  EXPECT_NE(r.err.find("warning: report.html not written: report.html: " + (dir_ / "noweb").string()),
+            std::string::npos)
+      << r.err;
+  EXPECT_NE(r.err.find("is missing"), std::string::npos) << r.err;
+  EXPECT_ONE_LINE_ERROR(gvio("view " + (dir_ / "out").string(),
+                             "GVIO_WEB_DIR=" + (dir_ / "noweb").string() + " "),
+                        "scripts/setup.sh");
+}
+
 }  // namespace

@@ -18,6 +18,7 @@
 #include "apps/run_common.hpp"
 #include "gvio/core/atomic_file.hpp"
 #include "gvio/io/dataset_catalog.hpp"
+#include "gvio/report/html_report.hpp"
 
 namespace gvio::cli {
 namespace fs = std::filesystem;
@@ -126,6 +127,21 @@ std::vector<CatalogEntry> benchEntries(const std::string& datasets, const std::s
 
 }  // namespace
 
+namespace {
+// report.html of the bench folder (docs/report.md); libraries missing: a warning only.
+void writeBenchHtml(const std::string& dir) {
+  HtmlReportOptions opt;
+  opt.web_dir = webDir();
+  try {
+    std::printf("wrote %s\n", writeBenchHtmlReport(dir, opt).c_str());
+  } catch (const MissingWebAssets& e) {
+    std::fprintf(stderr, "gvio: warning: report.html not written: %s\n", e.what());
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "gvio: error: report.html not written: %s\n", e.what());
+  }
+}
+}  // namespace
+
 void addBench(CLI::App& app, ExitCode* rc) {
   auto* cmd = app.add_subcommand("bench", "accuracy and timing tables over datasets x configs");
   auto datasets = std::make_shared<std::string>();
@@ -195,6 +211,7 @@ void addBench(CLI::App& app, ExitCode* rc) {
           req.preset = c.preset;
           req.overrides = c.overrides;
           req.overrides.push_back("pipeline.progress=false");
+          req.html = false;  // one report.html for the bench (below); `gvio view` makes a run's
           req.out_dir = (fs::path(*out) / "runs" / (ds_name + "__" + c.label + "__" + std::to_string(r))).string();
           std::fprintf(stderr, "bench: %s / %s / run %d\n", ds_name.c_str(), c.label.c_str(), r);
           RunOutcome o = runDataset(req, stop);
@@ -359,6 +376,7 @@ void addBench(CLI::App& app, ExitCode* rc) {
                                      {"timing.md", &tmd}})
       writeFileAtomic((fs::path(*out) / name).string(), text->str());
     std::printf("wrote %s/table1.md, table2.md, table.md, table.csv, timing.md, runs.csv\n", out->c_str());
+    writeBenchHtml(*out);
     std::ifstream show(fs::path(*out) / "table1.md");
     std::printf("%s", std::string(std::istreambuf_iterator<char>(show), {}).c_str());
     rc->value = stop->load() ? 130 : 0;

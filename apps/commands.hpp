@@ -19,5 +19,6 @@ void addRender(CLI::App& app, ExitCode* rc);
 void addFlow(CLI::App& app, ExitCode* rc);
 void addTrain(CLI::App& app, ExitCode* rc);
 void addFlowEval(CLI::App& app, ExitCode* rc);
+void addView(CLI::App& app, ExitCode* rc);
 
 }  // namespace gvio::cli

@@ -25,6 +25,7 @@ int main(int argc, char** argv) {
   gvio::cli::addFlow(app, &rc);
   gvio::cli::addTrain(app, &rc);
   gvio::cli::addFlowEval(app, &rc);
+  gvio::cli::addView(app, &rc);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -1,4 +1,4 @@
-// Stand-ins for run/demo/bench in a tree built without gvio/pipeline.
+// Stand-ins for run/demo/bench/view in a tree built without gvio/pipeline.
 #include <cstdio>
 
 #include "apps/commands.hpp"
@@ -17,4 +17,5 @@ void missing(CLI::App& app, const char* name, ExitCode* rc) {
 void addRun(CLI::App& app, ExitCode* rc) { missing(app, "run", rc); }
 void addDemo(CLI::App& app, ExitCode* rc) { missing(app, "demo", rc); }
 void addBench(CLI::App& app, ExitCode* rc) { missing(app, "bench", rc); }
+void addView(CLI::App& app, ExitCode* rc) { missing(app, "view", rc); }
 }  // namespace gvio::cli

@@ -11,7 +11,11 @@
 
 #include "gvio/core/atomic_file.hpp"
 #include "gvio/io/dataset_open.hpp"
+#include "gvio/report/html_report.hpp"
 
+#ifndef GVIO_DEFAULT_WEB_DIR
+#define GVIO_DEFAULT_WEB_DIR "web"
+#endif
 #ifndef GVIO_DEFAULT_CONFIG_DIR
 #define GVIO_DEFAULT_CONFIG_DIR "configs"
 #endif
@@ -38,6 +42,23 @@ std::unique_ptr<DatasetReader> openDataset(const std::string& path, const Datase
 std::string configDir() {
   if (const char* env = std::getenv("GVIO_CONFIG_DIR")) return env;
   return GVIO_DEFAULT_CONFIG_DIR;
+}
+
+std::string webDir() {
+  if (const char* env = std::getenv("GVIO_WEB_DIR")) return env;
+  return GVIO_DEFAULT_WEB_DIR;
+}
+
+void writeHtmlInto(const std::string& dir, RunOutputs* o) {
+  HtmlReportOptions opt;
+  opt.web_dir = webDir();
+  try {
+    o->html = writeRunHtmlReport(dir, opt);
+  } catch (const MissingWebAssets& e) {
+    std::fprintf(stderr, "gvio: warning: report.html not written: %s\n", e.what());
+  } catch (const std::exception& e) {
+    o->errors.push_back(std::string("report.html not written: ") + e.what());
+  }
 }
 
 std::string defaultPreset(const std::string& dataset) {
@@ -164,6 +185,7 @@ RunOutcome runDataset(const RunRequest& req, const std::atomic<bool>* stop) {
       std::fprintf(stderr, "gvio: warning: %s\n", w.c_str());
   if (!req.no_write) {
     out.outputs = writeRunOutputs(req.out_dir, out.result, schema, req.dataset, gt);
+    if (req.html && !out.outputs.report.empty()) writeHtmlInto(req.out_dir, &out.outputs);
   } else if (!gt.empty()) {
     try {
       out.outputs.ate = evaluateAte(readTrajectory(gt), out.result.trajectory, EvalOptions{});
@@ -178,7 +200,8 @@ int reportOutcome(const RunOutcome& o, const std::string& prefix) {
   std::printf("%s", runSummary(o.result, o.outputs.ate ? &*o.outputs.ate : nullptr).c_str());
   std::string wrote;
   for (const std::string* p : {&o.outputs.trajectory, &o.outputs.report, &o.outputs.config,
-                               &o.outputs.eval_json, &o.outputs.plot, &o.outputs.map})
+                               &o.outputs.eval_json, &o.outputs.plot, &o.outputs.map,
+                               &o.outputs.frames, &o.outputs.landmarks, &o.outputs.html})
     if (!p->empty()) wrote += (wrote.empty() ? "" : ", ") + *p;
   if (!wrote.empty()) std::printf("%swrote %s\n", prefix.c_str(), wrote.c_str());
   std::fflush(stdout);

@@ -24,6 +24,12 @@ std::unique_ptr<DatasetReader> openDataset(const std::string& path, const Datase
 std::string defaultPreset(const std::string& dataset);
 // Directory holding the presets: $GVIO_CONFIG_DIR, else the source tree's configs/.
 std::string configDir();
+// The report page's files (report/ and node_modules/): $GVIO_WEB_DIR, else the source tree's
+// web/ (docs/report.md).
+std::string webDir();
+// Writes DIR/report.html; its path into o->html. Libraries not installed: a warning, not an
+// error; any other failure is one of o->errors.
+void writeHtmlInto(const std::string& dir, RunOutputs* o);
 
 struct RunRequest {
   std::string dataset;
@@ -33,6 +39,7 @@ struct RunRequest {
   std::string gt;                      // "" = the dataset's own ground truth, if any
   bool quiet = false;                  // no progress bar, no summary
   bool no_write = false;               // bench: skip trajectory/report files
+  bool html = true;                    // also write report.html (gvio/report)
 };
 
 struct RunOutcome {

@@ -15,19 +15,43 @@ packages=(
 if [ "${GVIO_WITH_TORCH:-1}" = "1" ]; then
   packages+=(libtorch-dev)
 fi
+# report.html (gvio/report): the page's libraries come from npm (web/package-lock.json) and its
+# test runs in Debian's Chromium. GVIO_WITH_WEB=0 skips both (runs then warn that no
+# report.html is written, and the browser test is skipped).
+if [ "${GVIO_WITH_WEB:-1}" = "1" ]; then
+  packages+=(nodejs chromium)
+  command -v npm >/dev/null 2>&1 || packages+=(npm)
+fi
 
 missing=()
 for p in "${packages[@]}"; do
   if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    # node/npm may come from elsewhere (NodeSource's nodejs bundles npm): a working command
+    # counts as installed.
+    if [ "$p" = nodejs ] && command -v node >/dev/null 2>&1; then continue; fi
     missing+=("$p")
   fi
 done
-[ ${#missing[@]} -eq 0 ] && exit 0
 
-echo "setup: installing ${missing[*]}"
-SUDO=""
-if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
-export DEBIAN_FRONTEND=noninteractive
-$SUDO apt-get update -qq
-$SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
-echo "setup: done"
+if [ ${#missing[@]} -gt 0 ]; then
+  echo "setup: installing ${missing[*]}"
+  SUDO=""
+  if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
+  export DEBIAN_FRONTEND=noninteractive
+  $SUDO apt-get update -qq
+  $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+  echo "setup: done"
+fi
+
+# The report's npm packages, exactly as web/package-lock.json pins them (`npm ci`), again only
+# when the lock changed since the last install (a stamp in web/node_modules).
+if [ "${GVIO_WITH_WEB:-1}" = "1" ]; then
+  web="$(cd "$(dirname "$0")/.." && pwd)/web"
+  want="$(sha256sum "$web/package-lock.json" | cut -d' ' -f1)"
+  stamp="$web/node_modules/.gvio-lock-sha256"
+  if [ ! -f "$stamp" ] || [ "$(cat "$stamp")" != "$want" ]; then
+    echo "setup: npm ci in web/ (report.html libraries, pinned by web/package-lock.json)"
+    (cd "$web" && npm ci --no-audit --no-fund --loglevel=error >/dev/null)
+    echo "$want" > "$stamp"
+  fi
+fi
