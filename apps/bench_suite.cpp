@@ -114,14 +114,24 @@ std::vector<SuiteSequence> selectSequences(const Suite& suite, const std::string
   return out;
 }
 
+std::string suiteSequenceDir(const SuiteSequence& s, const std::string& cache_dir) {
+  return (fs::path(cache_dir) / s.name).string();
+}
+
+bool suiteSequenceReady(const SuiteSequence& s, const std::string& cache_dir,
+                        const std::string& shared_dir) {
+  const fs::path dir = suiteSequenceDir(s, cache_dir);
+  return fs::exists(dir / "mav0/cam1/data.csv") &&
+         fs::exists(dir / "mav0/state_groundtruth_estimate0/data.csv") &&
+         readText(dir / "suite_args.txt") == resolveSimArgs(s, shared_dir) + "\n";
+}
+
 std::string ensureSuiteSequence(const SuiteSequence& s, const std::string& cache_dir,
                                 const std::string& shared_dir) {
-  const fs::path dir = fs::path(cache_dir) / s.name;
+  const fs::path dir = suiteSequenceDir(s, cache_dir);
   const fs::path stamp = dir / "suite_args.txt";
   const std::string args = resolveSimArgs(s, shared_dir);
-  const bool complete = fs::exists(dir / "mav0/cam1/data.csv") &&
-                        fs::exists(dir / "mav0/state_groundtruth_estimate0/data.csv");
-  if (complete && readText(stamp) == args + "\n") return dir.string();
+  if (suiteSequenceReady(s, cache_dir, shared_dir)) return dir.string();
   if (fs::exists(dir)) fs::remove_all(dir);
   std::fprintf(stderr, "bench: simulating %s: gvio sim --out %s %s\n", s.name.c_str(),
                dir.string().c_str(), args.c_str());

@@ -40,6 +40,12 @@ std::string resolveSimArgs(const SuiteSequence& s, const std::string& shared_dir
 std::vector<SuiteSequence> selectSequences(const Suite& suite, const std::string& half,
                                            const std::vector<std::string>& only);
 
+// The dataset folder of `s` under `cache_dir` (cache_dir/<name>), made or not.
+std::string suiteSequenceDir(const SuiteSequence& s, const std::string& cache_dir);
+// Whether a complete copy of `s` made by the same arguments is in `cache_dir`.
+bool suiteSequenceReady(const SuiteSequence& s, const std::string& cache_dir,
+                        const std::string& shared_dir);
+
 // Returns the dataset folder of `s` under `cache_dir`, simulating it first (in this process,
 // through the same `gvio sim` command line) unless a complete copy made by the same
 // arguments is there. A copy is complete when its CSV indexes and its stamp file

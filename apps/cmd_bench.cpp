@@ -3,7 +3,9 @@
 // by dataset, failures marked, means, success rates), its Table II layout (per dataset: mean
 // ATE and success rate) and a Table-IV-like timing table, as markdown and CSV. Datasets are
 // paths or names the catalog knows (euroc, viode, 4seasons, tumvi, paper, MH_01_easy, cd-n,
-// ...), looked up under --root.
+// ...), looked up under --root. The runs execute here (--executor local) or as a Slurm job
+// array (--executor slurm, apps/bench_slurm.hpp); the tables come from the runs' records
+// (apps/bench_tables.hpp) either way. docs/bench.md.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -13,7 +15,9 @@
 #include <map>
 #include <sstream>
 
+#include "apps/bench_slurm.hpp"
 #include "apps/bench_suite.hpp"
+#include "apps/bench_tables.hpp"
 #include "apps/commands.hpp"
 #include "apps/run_common.hpp"
 #include "gvio/core/atomic_file.hpp"
@@ -25,63 +29,12 @@ namespace fs = std::filesystem;
 
 namespace {
 
-struct BenchConfig {
-  std::string label;
-  std::string preset;                  // "" = the dataset's default preset
-  std::vector<std::string> overrides;
-};
-
 std::vector<std::string> split(const std::string& s, char sep) {
   std::vector<std::string> out;
   std::stringstream ss(s);
   for (std::string item; std::getline(ss, item, sep);)
     if (!item.empty()) out.push_back(item);
   return out;
-}
-
-// "default" | "path/to/preset.yaml" | "label:key=value;key=value" | "label=preset.yaml:k=v"
-BenchConfig parseConfigSpec(const std::string& spec) {
-  BenchConfig c;
-  const auto colon = spec.find(':');
-  std::string head = spec.substr(0, colon);
-  if (colon != std::string::npos) c.overrides = split(spec.substr(colon + 1), ';');
-  const auto eq = head.find('=');
-  if (eq != std::string::npos) {
-    c.label = head.substr(0, eq);
-    c.preset = head.substr(eq + 1);
-  } else if (head.size() > 5 && head.substr(head.size() - 5) == ".yaml") {
-    c.label = fs::path(head).stem().string();
-    c.preset = head;
-  } else {
-    c.label = head;
-  }
-  return c;
-}
-
-struct Cell {
-  std::vector<double> ate;  // successful runs
-  int runs = 0, failures = 0;
-  std::map<std::string, double> timing_sum;  // mean ms per timer, summed over runs
-  double fps_sum = 0;
-  double ms_frame_sum = 0;  // whole-process wall ms per processed frame, summed over runs
-};
-
-// A sequence counts against a config when any run failed or the mean ATE exceeds 10 cm.
-bool cellIsBad(const Cell& c) {
-  if (c.failures > 0 || c.ate.empty()) return true;
-  double m = 0;
-  for (double a : c.ate) m += a;
-  return m / c.ate.size() > 0.10;
-}
-
-std::string fmtAte(const Cell& c) {
-  if (c.ate.empty()) return "X";
-  double m = 0;
-  for (double a : c.ate) m += a;
-  m /= c.ate.size();
-  char b[64];
-  std::snprintf(b, sizeof(b), "%.3f%s", m, c.failures ? "*" : "");
-  return b;
 }
 
 struct SuiteOptions {
@@ -101,10 +54,12 @@ std::string defaultSuiteCache(const std::string& suite_name) {
 // The sequences to run: --datasets resolved by the catalog, then the suite's sequences
 // (simulated into the cache when missing; grouped by half). A suite without --configs brings
 // its own rows.
+// With `plan` set (the Slurm executor), missing suite sequences are not simulated here but
+// listed in plan->generate, for a Slurm job to simulate.
 std::vector<CatalogEntry> benchEntries(const std::string& datasets, const std::string& root,
                                        const SuiteOptions& so, std::vector<std::string>* cfg_specs,
                                        std::vector<std::string>* missing,
-                                       const std::atomic<bool>* stop) {
+                                       const std::atomic<bool>* stop, BenchPlan* plan) {
   if (datasets.empty() && so.suite.empty()) throw std::runtime_error("bench: give --datasets or --suite");
   std::vector<CatalogEntry> entries;
   if (!datasets.empty()) {
@@ -116,8 +71,18 @@ std::vector<CatalogEntry> benchEntries(const std::string& datasets, const std::s
     if (cfg_specs->empty()) *cfg_specs = suite.configs;
     const std::string cache = so.cache.empty() ? defaultSuiteCache(suite.name) : so.cache;
     const std::string shared = suiteSharedDir(configDir());
+    if (plan) {
+      plan->suite_cache = fs::absolute(cache).lexically_normal().string();
+      plan->shared_dir = shared;
+    }
     for (const auto& s : selectSequences(suite, so.half, so.only)) {
       if (stop->load()) break;
+      if (plan && !suiteSequenceReady(s, cache, shared)) {
+        plan->generate.push_back(s);
+        entries.push_back({s.half, s.name, s.name,
+                           fs::absolute(suiteSequenceDir(s, cache)).lexically_normal().string()});
+        continue;
+      }
       entries.push_back({s.half, s.name, s.name, ensureSuiteSequence(s, cache, shared)});
     }
   }
@@ -176,211 +141,111 @@ void addBench(CLI::App& app, ExitCode* rc) {
   cmd->add_option("--set", *extra, "key=value appended to every config (repeatable)");
   cmd->add_option("--runs", *runs, "runs per combination")->check(CLI::PositiveNumber);
   cmd->add_option("--out", *out, "output folder")->required();
+  auto executor = std::make_shared<std::string>("local");
+  auto resume = std::make_shared<bool>(false);
+  auto slurm = std::make_shared<SlurmOptions>();
+  auto slurm_cfg = std::make_shared<std::string>();
+  auto no_wait = std::make_shared<bool>(false);
+  cmd->add_option("--executor", *executor,
+                  "local: every run here, one after another; slurm: one Slurm array task per run "
+                  "(docs/bench.md)")
+      ->check(CLI::IsMember({"local", "slurm"}))
+      ->capture_default_str();
+  cmd->add_flag("--resume", *resume,
+                "keep the runs of --out that finished with the same arguments; run (submit) only "
+                "the others");
+  cmd->add_option("--slurm-config", *slurm_cfg,
+                  "YAML with partition, time, cpus_per_task, mem, max_parallel, sbatch_args, "
+                  "poll_s (flags below override it)")
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--partition", slurm->partition, "slurm: sbatch --partition");
+  cmd->add_option("--time", slurm->time, "slurm: time limit of each run task (sbatch --time)");
+  cmd->add_option("--cpus-per-task", slurm->cpus_per_task, "slurm: sbatch --cpus-per-task")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--mem", slurm->mem, "slurm: memory of each run task (sbatch --mem)");
+  cmd->add_option("--max-parallel", slurm->max_parallel,
+                  "slurm: at most this many run tasks at once (--array=...%N)")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--sbatch-arg", slurm->sbatch_args,
+                  "slurm: an extra sbatch option for every job, as it is (repeatable), e.g. "
+                  "--sbatch-arg=--account=lab");
+  cmd->add_flag("--no-wait", *no_wait, "slurm: submit, print the job ids and return");
   cmd->callback([=] {
     const auto* stop = installStopHandler();
+    const bool on_slurm = *executor == "slurm";
+    SlurmOptions so = *slurm;
+    if (!slurm_cfg->empty()) {
+      SlurmOptions from_file;
+      readSlurmConfig(*slurm_cfg, &from_file);
+      // Flags given on the command line win over the file.
+      if (cmd->count("--partition") == 0) so.partition = from_file.partition;
+      if (cmd->count("--time") == 0) so.time = from_file.time;
+      if (cmd->count("--cpus-per-task") == 0) so.cpus_per_task = from_file.cpus_per_task;
+      if (cmd->count("--mem") == 0) so.mem = from_file.mem;
+      if (cmd->count("--max-parallel") == 0) so.max_parallel = from_file.max_parallel;
+      if (cmd->count("--sbatch-arg") == 0) so.sbatch_args = from_file.sbatch_args;
+      so.poll_s = from_file.poll_s;
+    }
+    if (const char* p = std::getenv("GVIO_SLURM_POLL_S")) so.poll_s = std::max(0.1, std::atof(p));
+    so.wait = !*no_wait;
+    if (!on_slurm && (*no_wait || !slurm_cfg->empty() || !so.partition.empty() ||
+                      !so.time.empty() || !so.mem.empty() || so.cpus_per_task || so.max_parallel ||
+                      !so.sbatch_args.empty()))
+      throw std::runtime_error("bench: the Slurm options need --executor slurm");
     std::vector<std::string> missing;
     std::vector<std::string> cfg_specs = *configs;
-    const std::vector<CatalogEntry> entries =
-        benchEntries(*datasets, *root, *suite_opts, &cfg_specs, &missing, stop);
+    BenchPlan gen_plan;
+    const std::vector<CatalogEntry> entries = benchEntries(
+        *datasets, *root, *suite_opts, &cfg_specs, &missing, stop, on_slurm ? &gen_plan : nullptr);
     if (suite_opts->generate_only) {
+      if (on_slurm) throw std::runtime_error("bench: --generate-only runs here, without --executor slurm");
       std::printf("bench: %zu suite sequences ready\n", entries.size());
       return;
     }
     if (cfg_specs.empty()) throw std::runtime_error("bench: --configs is required (or a --suite with configs)");
-    fs::create_directories(*out);
-    std::vector<BenchConfig> cfgs;
+    BenchLayout layout;
+    layout.entries = entries;
+    layout.missing = missing;
     for (const auto& s : cfg_specs) {
-      cfgs.push_back(parseConfigSpec(s));
-      for (const auto& kv : *extra) cfgs.back().overrides.push_back(kv);
+      layout.configs.push_back(parseConfigSpec(s));
+      for (const auto& kv : *extra) layout.configs.back().overrides.push_back(kv);
     }
-    std::vector<std::string> sets;
-    std::map<std::string, std::string> label_of;  // path -> column label
-    for (const auto& e : entries) {
-      sets.push_back(e.path);
-      label_of[e.path] = e.label;
+    for (size_t i = 0; i < layout.configs.size(); ++i)
+      for (size_t j = 0; j < i; ++j)
+        if (layout.configs[i].label == layout.configs[j].label)
+          throw std::runtime_error("bench: two configs are labelled '" + layout.configs[i].label +
+                                   "'; labels name the rows and the run folders");
+    ensureWritableDir(*out);
+    BenchPlan plan = makeBenchPlan(layout, *runs, *out);
+    if (on_slurm) {
+      plan.generate = gen_plan.generate;
+      plan.suite_cache = gen_plan.suite_cache;
+      plan.shared_dir = gen_plan.shared_dir;
+      rc->value = runBenchSlurm(plan, so, *resume, stop);
+      return;
     }
-    std::map<std::pair<std::string, std::string>, Cell> cells;
-    std::ostringstream raw;  // rewritten whole (atomically) after each run
-    raw << "dataset,config,run,success,ate_rmse_m,frames,with_pose,failures,fps,wall_s\n";
-    for (const auto& ds : sets) {
-      const std::string ds_name = label_of[ds];
-      for (const auto& c : cfgs) {
-        for (int r = 0; r < *runs && !stop->load(); ++r) {
-          RunRequest req;
-          req.dataset = ds;
-          req.preset = c.preset;
-          req.overrides = c.overrides;
-          req.overrides.push_back("pipeline.progress=false");
-          req.html = false;  // one report.html for the bench (below); `gvio view` makes a run's
-          req.out_dir = (fs::path(*out) / "runs" / (ds_name + "__" + c.label + "__" + std::to_string(r))).string();
-          std::fprintf(stderr, "bench: %s / %s / run %d\n", ds_name.c_str(), c.label.c_str(), r);
-          RunOutcome o = runDataset(req, stop);
-          Cell& cell = cells[{ds_name, c.label}];
-          ++cell.runs;
-          const bool ok = o.result.success && o.outputs.ate.has_value();
-          const double ate = ok ? o.outputs.ate->trans_m.rmse : NAN;
-          if (ok) cell.ate.push_back(ate); else ++cell.failures;
-          for (const auto& [name, t] : o.result.timers.snapshot()) cell.timing_sum[name] += t.mean_ms;
-          const double fps = o.result.wall_s > 0 ? o.result.frames_processed / o.result.wall_s : 0;
-          cell.fps_sum += fps;
-          if (o.result.frames_processed > 0)
-            cell.ms_frame_sum += 1e3 * o.result.wall_s / o.result.frames_processed;
-          raw << ds_name << "," << c.label << "," << r << "," << ok << "," << ate << ","
-              << o.result.frames_total << "," << o.result.frames_with_pose << ","
-              << o.result.failures << "," << fps << "," << o.result.wall_s << "\n";
-          writeFileAtomic((fs::path(*out) / "runs.csv").string(), raw.str());
-        }
+    std::vector<BenchRun> done;
+    size_t reused = 0;
+    for (size_t i = 0; i < plan.tasks.size(); ++i) {
+      const BenchTask& t = plan.tasks[i];
+      BenchRun r;
+      if (*resume && finishedRecord(plan, i, &r)) {
+        ++reused;
+      } else if (stop->load() || !runBenchTask(plan, i, stop, &r)) {
+        r = missingRun(t.dataset, t.config, t.run, "INTERRUPTED");
       }
+      done.push_back(r);
+      writeBenchRunsCsv(plan.out_dir, done);  // progress, rewritten whole after each run
     }
-    // Table I: ATE RMSE (m) per sequence, mean over runs; X = every run failed, * = some.
-    std::ostringstream md, csv;
-    md << "| config |";
-    csv << "config";
-    for (const auto& ds : sets) {
-      md << " " << label_of[ds] << " |";
-      csv << "," << label_of[ds];
-    }
-    md << " mean | success | > 10 cm |\n|---|";
-    csv << ",mean,success_rate,over_10cm\n";
-    for (size_t i = 0; i < sets.size() + 3; ++i) md << "---|";
-    md << "\n";
-    for (const auto& c : cfgs) {
-      md << "| " << c.label << " |";
-      csv << c.label;
-      double sum = 0;
-      int n = 0, ok_runs = 0, all_runs = 0, bad = 0;
-      for (const auto& ds : sets) {
-        const Cell& cell = cells[{label_of[ds], c.label}];
-        md << " " << fmtAte(cell) << " |";
-        csv << "," << fmtAte(cell);
-        for (double a : cell.ate) sum += a, ++n;
-        ok_runs += cell.runs - cell.failures;
-        all_runs += cell.runs;
-        if (cellIsBad(cell)) ++bad;
-      }
-      char b[96];
-      std::snprintf(b, sizeof(b), " %s | %d/%d | %d |", n ? std::to_string(sum / n).substr(0, 6).c_str() : "X",
-                    ok_runs, all_runs, bad);
-      md << b << "\n";
-      csv << "," << (n ? std::to_string(sum / n) : "X") << "," << (all_runs ? double(ok_runs) / all_runs : 0)
-          << "," << bad << "\n";
-    }
-    // Table I: the same cells grouped by dataset, each group followed by its mean and success
-    // rate, as in the paper's unified table.
-    std::vector<std::string> groups;
-    for (const auto& e : entries)
-      if (std::find(groups.begin(), groups.end(), e.group) == groups.end()) groups.push_back(e.group);
-    std::ostringstream t1, t2;
-    t1 << "| |";
-    for (const auto& g : groups) {
-      for (const auto& e : entries)
-        if (e.group == g) t1 << " " << (g.empty() ? "other" : g) << " |";
-      t1 << " " << (g.empty() ? "other" : g) << " mean | SR |";
-    }
-    t1 << "\n| config |";
-    for (const auto& g : groups) {
-      for (const auto& e : entries)
-        if (e.group == g) t1 << " " << e.label << " |";
-      t1 << " | |";
-    }
-    t1 << "\n|---|";
-    for (const auto& g : groups) {
-      for (const auto& e : entries)
-        if (e.group == g) t1 << "---|";
-      t1 << "---|---|";
-    }
-    t1 << "\n";
-    t2 << "| config |";
-    for (const auto& g : groups) t2 << " " << (g.empty() ? "other" : g) << " ATE (SR) |";
-    t2 << "\n|---|";
-    for (size_t i = 0; i < groups.size(); ++i) t2 << "---|";
-    t2 << "\n";
-    for (const auto& c : cfgs) {
-      t1 << "| " << c.label << " |";
-      t2 << "| " << c.label << " |";
-      for (const auto& g : groups) {
-        double sum = 0;
-        int n = 0, ok_runs = 0, all_runs = 0;
-        for (const auto& e : entries) {
-          if (e.group != g) continue;
-          const Cell& cell = cells[{e.label, c.label}];
-          t1 << " " << fmtAte(cell) << " |";
-          if (!cell.ate.empty()) {
-            double m = 0;
-            for (double a : cell.ate) m += a;
-            sum += m / cell.ate.size();
-            ++n;
-          }
-          ok_runs += cell.runs - cell.failures;
-          all_runs += cell.runs;
-        }
-        char b[96];
-        std::snprintf(b, sizeof(b), " %s | %.0f%% |", n ? std::to_string(sum / n).substr(0, 6).c_str() : "X",
-                      all_runs ? 100.0 * ok_runs / all_runs : 0.0);
-        t1 << b;
-        std::snprintf(b, sizeof(b), " %s (%.0f%%) |", n ? std::to_string(sum / n).substr(0, 6).c_str() : "X",
-                      all_runs ? 100.0 * ok_runs / all_runs : 0.0);
-        t2 << b;
-      }
-      t1 << "\n";
-      t2 << "\n";
-    }
-    const std::string legend =
-        "\nATE RMSE in metres after SE(3) alignment, mean over successful runs; "
-        "X: every run failed; *: some runs failed (success = poses for >= 90% of frames). "
-        "Group means are over the sequences with a successful run; SR = successful runs / runs; "
-        "> 10 cm (table.md): sequences with a failed run or a mean ATE above 0.10 m.\n";
-    std::string not_found;
-    for (const auto& m : missing) not_found += (not_found.empty() ? "" : ", ") + m;
-    md << legend;
-    t1 << legend << (not_found.empty() ? "" : "Not found (not run): " + not_found + "\n");
-    t2 << legend << (not_found.empty() ? "" : "Not found (not run): " + not_found + "\n");
-    // Table IV: per-module timing (mean ms per call, averaged over runs and datasets).
-    std::ostringstream tmd;
-    tmd << "| timer |";
-    for (const auto& c : cfgs) tmd << " " << c.label << " |";
-    tmd << "\n|---|";
-    for (size_t i = 0; i < cfgs.size(); ++i) tmd << "---|";
-    tmd << "\n";
-    std::map<std::string, std::map<std::string, std::pair<double, int>>> rows;
-    for (const auto& [key, cell] : cells)
-      for (const auto& [name, sum] : cell.timing_sum) {
-        auto& v = rows[name][key.second];
-        v.first += sum;
-        v.second += cell.runs;
-      }
-    tmd << "| whole process (wall ms a frame) |";
-    for (const auto& c : cfgs) {
-      double sum = 0;
-      int n = 0;
-      for (const auto& [key, cell] : cells)
-        if (key.second == c.label) sum += cell.ms_frame_sum, n += cell.runs;
-      char b[32];
-      std::snprintf(b, sizeof(b), n ? " %.2f |" : " - |", n ? sum / n : 0.0);
-      tmd << b;
-    }
-    tmd << "\n";
-    for (const auto& [name, per_cfg] : rows) {
-      tmd << "| " << name << " |";
-      for (const auto& c : cfgs) {
-        auto it = per_cfg.find(c.label);
-        char b[32];
-        if (it == per_cfg.end() || it->second.second == 0) std::snprintf(b, sizeof(b), " - |");
-        else std::snprintf(b, sizeof(b), " %.2f |", it->second.first / it->second.second);
-        tmd << b;
-      }
-      tmd << "\n";
-    }
-    for (const auto& [name, text] : {std::pair<const char*, const std::ostringstream*>{"table.md", &md},
-                                     {"table.csv", &csv}, {"table1.md", &t1}, {"table2.md", &t2},
-                                     {"timing.md", &tmd}})
-      writeFileAtomic((fs::path(*out) / name).string(), text->str());
+    if (reused) std::fprintf(stderr, "bench: --resume: %zu of %zu runs kept from %s\n", reused, plan.tasks.size(), out->c_str());
+    writeBenchTables(*out, layout, done);
     std::printf("wrote %s/table1.md, table2.md, table.md, table.csv, timing.md, runs.csv\n", out->c_str());
     writeBenchHtml(*out);
     std::ifstream show(fs::path(*out) / "table1.md");
     std::printf("%s", std::string(std::istreambuf_iterator<char>(show), {}).c_str());
     rc->value = stop->load() ? 130 : 0;
   });
+  addBenchJobs(app, rc);
 }
 
 }  // namespace gvio::cli

@@ -368,6 +368,18 @@ std::string encodeSplats(const std::vector<Gaussian>& gaussians) {
   return out;
 }
 
+namespace {
+// Whether a text file has a line that is neither empty nor a '#' comment.
+bool hasDataRows(const fs::path& p) {
+  std::ifstream in(p);
+  for (std::string line; std::getline(in, line);) {
+    const auto b = line.find_first_not_of(" \t\r");
+    if (b != std::string::npos && line[b] != '#') return true;
+  }
+  return false;
+}
+}  // namespace
+
 json runReportData(const std::string& run_dir, const HtmlReportOptions& opt) {
   const fs::path dir(run_dir);
   const fs::path report_path = dir / "report.json";
@@ -387,7 +399,10 @@ json runReportData(const std::string& run_dir, const HtmlReportOptions& opt) {
   d["frames"] = fs::exists(dir / "frames.csv") ? framesData((dir / "frames.csv").string(), &t0)
                                                : json(nullptr);
   std::vector<StampedPose> est;
-  if (fs::exists(dir / "trajectory.txt")) est = readTrajectory((dir / "trajectory.txt").string());
+  // A run that produced no pose writes a trajectory with only its header: the page then shows
+  // the frame log and the report without a path (that is when it is needed most).
+  if (fs::exists(dir / "trajectory.txt") && hasDataRows(dir / "trajectory.txt"))
+    est = readTrajectory((dir / "trajectory.txt").string());
   if (t0 < 0 && !est.empty()) t0 = est.front().t;
   const GtPart g = groundTruthPart(report, est, t0, opt);
   d["aligned"] = g.ok;
@@ -425,7 +440,7 @@ json benchReportData(const std::string& bench_dir) {
       if (!std::getline(ss, cell, ','))
         throw std::runtime_error(csv.string() + ": line " + std::to_string(row) + " lacks '" + c +
                                  "'");
-      if (c == "dataset" || c == "config") {
+      if (c == "dataset" || c == "config" || c == "state") {
         r[c] = cell;
         continue;
       }
