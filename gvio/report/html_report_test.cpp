@@ -321,6 +321,22 @@ TEST(HtmlReport, MissingLibrariesNameTheFileAndTheFix) {
   fs::remove_all(opt.web_dir);
 }
 
+TEST(HtmlReport, ARunWithoutPosesStillHasAPage) {
+  // A run that never initialised writes trajectory.txt with its header only: the page shows
+  // the rest (the report, the frame log) and an empty path, instead of failing.
+  FakeRun f = makeRun("noposes");
+  put(f.dir / "trajectory.txt", "# timestamp tx ty tz qx qy qz qw\n");
+  const json d = runReportData(f.dir.string(), HtmlReportOptions{});
+  EXPECT_FALSE(d["aligned"].get<bool>());
+  EXPECT_TRUE(d["trajectory"]["x"].empty());
+  EXPECT_FALSE(d["frames"].is_null());
+  HtmlReportOptions opt;
+  opt.web_dir = fakeWeb("web_noposes").string();
+  EXPECT_NE(renderHtmlReport(d, opt).find("gvio-data"), std::string::npos);
+  fs::remove_all(opt.web_dir);
+  fs::remove_all(f.dir);
+}
+
 TEST(HtmlReport, BenchDataReadsRunsAndTables) {
   const fs::path d = tempDir("bench");
   put(d / "runs.csv",
