@@ -12,6 +12,16 @@ packages=(
   # ROS 1 bags (VIODE): gvio/io/rosbag_io.cpp; without them the bag reader is not built.
   librosbag-storage-dev libsensor-msgs-dev libnav-msgs-dev
 )
+# `gvio bench --executor slurm` and its test (a one-node cluster on localhost, tests/slurm):
+# Slurm's command-line tools and daemons and munge. GVIO_WITH_SLURM=0 skips them (the test is
+# then skipped, saying so).
+# `make fuzz` (scripts/fuzz.sh): clang and its libFuzzer/sanitizer runtimes; only when asked.
+if [ "${GVIO_WITH_FUZZ:-0}" = "1" ]; then
+  packages+=(clang libclang-rt-14-dev)
+fi
+if [ "${GVIO_WITH_SLURM:-1}" = "1" ]; then
+  packages+=(slurm-wlm munge)
+fi
 if [ "${GVIO_WITH_TORCH:-1}" = "1" ]; then
   packages+=(libtorch-dev)
 fi
