@@ -21,7 +21,15 @@ cmake --build "$B" -j "$(nproc)" "${build[@]}" || exit 1
 mkdir -p "$B/crashes"
 found=0
 for t in $targets; do
-  seeds=$(grep "^$t " "$B/fuzz/targets.txt" | cut -d' ' -f2-)
+  # libFuzzer takes folders: single seed files (fixtures) are copied into one.
+  seeds=""
+  files=$B/seed-files/$t
+  rm -rf "$files"
+  mkdir -p "$files"
+  for s in $(grep "^$t " "$B/fuzz/targets.txt" | cut -d' ' -f2-); do
+    if [ -d "$s" ]; then seeds="$seeds $s"; else cp "$s" "$files/"; fi
+  done
+  seeds="$seeds $files"
   corpus=$B/corpus/$t
   mkdir -p "$corpus"
   echo "fuzz: $t for ${SECONDS_EACH}s (seeds: $seeds)"

@@ -1,9 +1,16 @@
 #include "gvio/core/time.hpp"
 
 #include <cctype>
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <limits>
 
 namespace gvio {
+namespace {
+// The most whole seconds an int64 nanosecond stamp holds (9223372036.854775807 s).
+constexpr int64_t kMaxWholeSec = std::numeric_limits<int64_t>::max() / kNsPerSec;
+}  // namespace
 
 bool parseTimeSec(const std::string& text, TimeNs* out) {
   size_t i = 0;
@@ -13,8 +20,8 @@ bool parseTimeSec(const std::string& text, TimeNs* out) {
   int64_t whole = 0;
   int digits = 0;
   while (i < text.size() && std::isdigit(static_cast<unsigned char>(text[i]))) {
-    if (whole > 9000000000LL) return false;  // would overflow int64 ns
     whole = whole * 10 + (text[i++] - '0');
+    if (whole > kMaxWholeSec) return false;  // would overflow int64 ns
     ++digits;
   }
   int64_t frac = 0;
@@ -38,13 +45,14 @@ bool parseTimeSec(const std::string& text, TimeNs* out) {
   if (i < text.size() && (text[i] == 'e' || text[i] == 'E')) {
     char* end = nullptr;
     const double v = std::strtod(text.c_str(), &end);
-    if (end == text.c_str() || !std::isfinite(v)) return false;
+    if (end == text.c_str() || !std::isfinite(v) || std::fabs(v) >= double(kMaxWholeSec)) return false;
     *out = secToNs(v);
     return true;
   }
   while (i < text.size() && std::isspace(static_cast<unsigned char>(text[i]))) ++i;
   if (i != text.size()) return false;
   for (int k = std::min(frac_digits, 9); k < 9; ++k) frac *= 10;
+  if (frac > std::numeric_limits<int64_t>::max() - whole * kNsPerSec) return false;
   const int64_t ns = whole * kNsPerSec + frac;
   *out = neg ? -ns : ns;
   return true;

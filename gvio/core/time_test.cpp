@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <limits>
+
 namespace gvio {
 namespace {
 
@@ -28,6 +30,21 @@ TEST(Time, RejectsMalformed) {
   EXPECT_FALSE(parseTimeSec("1.2.3", &t));
   EXPECT_FALSE(parseTimeSec("12x", &t));
   EXPECT_FALSE(parseTimeSec("99999999999999", &t));  // overflows int64 ns
+}
+
+TEST(Time, TheInt64RangeEndsExactlyAtItsLimit) {
+  // Found by fuzz_trajectory (fuzz/regressions/trajectory): 17311868167 s passed the old
+  // guard and overflowed whole * 1e9 (undefined behaviour, a wrapped stamp).
+  TimeNs t = 0;
+  EXPECT_FALSE(parseTimeSec("17311868167", &t));
+  EXPECT_FALSE(parseTimeSec("9223372037", &t));
+  ASSERT_TRUE(parseTimeSec("9223372036.854775807", &t));
+  EXPECT_EQ(t, std::numeric_limits<int64_t>::max());
+  EXPECT_FALSE(parseTimeSec("9223372036.854775808", &t));
+  ASSERT_TRUE(parseTimeSec("-9223372036.854775807", &t));
+  EXPECT_EQ(t, -std::numeric_limits<int64_t>::max());
+  EXPECT_FALSE(parseTimeSec("1e300", &t));   // the exponent branch: no llround overflow
+  EXPECT_FALSE(parseTimeSec("-2e10", &t));
 }
 
 TEST(Time, FormatRoundTrips) {

@@ -87,8 +87,14 @@ using T = V;
 // The same kernel for two instruction sets: AVX2 processes a window row in chunks of 8
 // pixels, AVX-512 in chunks of 16 (and one of 8 where at most 8 remain), so a 9 px row is one
 // AVX-512 step instead of two AVX2 ones and a 21 px row 16 + 8 lanes instead of 8 + 8 + 8.
+// Per-function target ISA: GCC's target pragma; clang ignores it and takes an attribute
+// region instead (the fuzz build, `make fuzz`, compiles with clang).
+#if defined(__clang__)
+#pragma clang attribute push(__attribute__((target("avx2,fma"))), apply_to = function)
+#else
 #pragma GCC push_options
 #pragma GCC target("avx2,fma")
+#endif
 namespace avx2 {
 struct V {
   static constexpr int kLanes = 8;
@@ -113,10 +119,15 @@ struct V {
 using T = V;
 #include "gvio/frontend/lucas_kanade_kernel.inc"
 }  // namespace avx2
+#if defined(__clang__)
+#pragma clang attribute pop
+#pragma clang attribute push(__attribute__((target("avx512f,avx512bw,fma"))), apply_to = function)
+#else
 #pragma GCC pop_options
 
 #pragma GCC push_options
 #pragma GCC target("avx512f,avx512bw,fma")
+#endif
 #pragma GCC diagnostic push
 // GCC 12 false positive inside its own avx512fintrin.h (the undefined pass-through operand
 // of _mm512_reduce_add_ps's extracts), reported as "maybe" or as certain depending on inlining.
@@ -143,7 +154,11 @@ using T = avx2::V;  // an 8-lane tail chunk where at most 8 columns remain
 #include "gvio/frontend/lucas_kanade_kernel.inc"
 }  // namespace avx512
 #pragma GCC diagnostic pop
+#if defined(__clang__)
+#pragma clang attribute pop
+#else
 #pragma GCC pop_options
+#endif
 #endif  // __x86_64__
 
 bool cpuHas(LkKernel k) {

@@ -14,13 +14,17 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cstdint>
+#include <cstdio>
 #include <cstring>
 #include <deque>
 #include <functional>
 #include <filesystem>
+#include <fstream>
 #include <map>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <set>
 #include <stdexcept>
 
 #include "gvio/io/euroc_reader.hpp"
@@ -49,10 +53,88 @@ ros::Time fromNs(TimeNs t) {
   return r;
 }
 
+// Walks the top-level records of a V2.0 bag (each: u32 header length, header, u32 data
+// length, data) before rosbag_storage opens it: the library allocates whatever length a
+// record claims before it looks at the file's size (a 13 KB bag claiming a 2.3 GB header
+// took 2.3 GB, found by fuzz_rosbag), and follows the bag header's index_pos and the chunk
+// infos' chunk_pos wherever they point. Every length must fit in the file and both positions
+// must be record starts. Throws naming the file and the byte offset. Files that are not
+// V2.0 bags are left to the library's own message.
+void checkBagRecords(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  const uint64_t size = fs::file_size(path);
+  // The library's own version test: the first line, "#ROS<word> V<major>.<minor>" (it takes
+  // "#ROSBGA V2.0" as a 2.0 bag too, found by fuzz_rosbag).
+  std::string line;
+  if (!std::getline(in, line) || line.size() > 4096) return;
+  char word[64] = {};
+  int major = 0, minor = 0;
+  if (std::sscanf(line.c_str(), "#ROS%63s V%d.%d", word, &major, &minor) != 3 || major != 2 ||
+      minor != 0)
+    return;
+  const uint64_t first = line.size() + 1;
+  const auto fail = [&](uint64_t at, const std::string& what) {
+    throw std::runtime_error(path + ": not a readable ROS 1 bag (record at byte " +
+                             std::to_string(at) + ": " + what + "; the file has " +
+                             std::to_string(size) + " bytes); truncated or corrupted files fail here");
+  };
+  const auto u32 = [&](uint64_t at) {
+    uint8_t b[4];
+    in.seekg(static_cast<std::streamoff>(at));
+    if (!in.read(reinterpret_cast<char*>(b), 4)) fail(at, "cut inside a length");
+    return uint32_t(b[0]) | uint32_t(b[1]) << 8 | uint32_t(b[2]) << 16 | uint32_t(b[3]) << 24;
+  };
+  // The header's fields (u32 length, "name=value"); op and the u64 positions are kept.
+  const auto fields = [&](uint64_t at, uint32_t len, uint8_t* op, uint64_t* pos, const char* pos_name) {
+    std::string h(len, '\0');
+    in.seekg(static_cast<std::streamoff>(at));
+    if (!in.read(h.data(), len)) fail(at, "cut inside its header");
+    for (size_t i = 0; i + 4 <= h.size();) {
+      const uint32_t fl = uint32_t(uint8_t(h[i])) | uint32_t(uint8_t(h[i + 1])) << 8 |
+                          uint32_t(uint8_t(h[i + 2])) << 16 | uint32_t(uint8_t(h[i + 3])) << 24;
+      if (fl > h.size() - i - 4) fail(at, "a header field of " + std::to_string(fl) + " bytes runs past its header");
+      const std::string f = h.substr(i + 4, fl);
+      const auto eq = f.find('=');
+      if (eq != std::string::npos) {
+        const std::string name = f.substr(0, eq), value = f.substr(eq + 1);
+        if (name == "op" && value.size() == 1) *op = uint8_t(value[0]);
+        if (name == pos_name && value.size() == 8) {
+          uint64_t v = 0;
+          for (int k = 7; k >= 0; --k) v = v << 8 | uint8_t(value[k]);
+          *pos = v;
+        }
+      }
+      i += 4 + fl;
+    }
+  };
+  std::set<uint64_t> starts;
+  std::vector<std::pair<uint64_t, uint64_t>> must_start;  // (referring record, position)
+  for (uint64_t pos = first; pos < size;) {
+    starts.insert(pos);
+    const uint32_t hl = u32(pos);
+    if (hl > size - pos - 4) fail(pos, "its header claims " + std::to_string(hl) + " bytes");
+    uint8_t op = 0;
+    uint64_t ref = UINT64_MAX;
+    const uint8_t kBagHeader = 0x03, kChunkInfo = 0x06;
+    fields(pos + 4, hl, &op, &ref, "index_pos");
+    if (op == kChunkInfo) fields(pos + 4, hl, &op, &ref, "chunk_pos");
+    const uint64_t data_at = pos + 4 + hl;
+    if (size - data_at < 4) fail(pos, "cut before its data length");
+    const uint32_t dl = u32(data_at);
+    if (dl > size - data_at - 4) fail(pos, "its data claims " + std::to_string(dl) + " bytes");
+    if ((op == kBagHeader || op == kChunkInfo) && ref != UINT64_MAX && !(op == kBagHeader && ref == 0))
+      must_start.push_back({pos, ref});
+    pos = data_at + 4 + dl;
+  }
+  for (const auto& [at, ref] : must_start)
+    if (!starts.count(ref)) fail(at, "it points to byte " + std::to_string(ref) + ", where no record starts");
+}
+
 void openBag(rosbag::Bag* bag, const std::string& path) {
   // The ROS libraries also log their errors to stderr; ours carry the same text.
   console_bridge::setLogLevel(console_bridge::CONSOLE_BRIDGE_LOG_NONE);
   if (!fs::is_regular_file(path)) throw std::runtime_error(path + ": no such bag file");
+  checkBagRecords(path);
   try {
     bag->open(path, rosbag::bagmode::Read);
   } catch (const std::exception& e) {

@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cstring>
+
 #include "gvio/io/io_test_util.hpp"
 #include <unistd.h>
 
@@ -439,6 +441,64 @@ TEST(Rosbag, ImageRecordClaimingMoreDataThanItHoldsIsRejectedBeforeAllocating) {
   EXPECT_TRUE(has(all, "data claims 2147483647 bytes but the record holds 3072")) << all;
   const std::string err = errorOf([&] { readBagImages(bad, "/cam0/image_raw"); });
   EXPECT_TRUE(has(err, bad + ": /cam0/image_raw: data claims 2147483647 bytes")) << err;
+  fs::remove_all(dir);
+}
+
+
+// Lengths and positions of the bag's own records, checked before rosbag_storage opens it
+// (found by fuzz_rosbag: a 13 KB bag whose connection record claimed a 2.3 GB header made the
+// library allocate 2.3 GB): a record length past the end of the file, and an index position
+// or chunk position that is not a record start, fail with the file and the byte offset.
+TEST(Rosbag, RecordLengthsAndIndexPositionsAreCheckedBeforeOpening) {
+  REQUIRE_ROSBAG();
+  const fs::path dir = tempDir("records");
+  MemoryDataset src(3);
+  const std::string full = (dir / "full.bag").string();
+  writeRosbag(full, src, src.truth, RosbagWriteOptions{});
+  std::ifstream in(full, std::ios::binary);
+  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const auto u32at = [&](size_t at) {
+    uint32_t v;
+    std::memcpy(&v, bytes.data() + at, 4);
+    return v;
+  };
+  const auto write = [&](const std::string& name, const std::string& b) {
+    const std::string p = (dir / name).string();
+    std::ofstream(p, std::ios::binary).write(b.data(), static_cast<std::streamsize>(b.size()));
+    return p;
+  };
+  // The record after the bag header record: its header length made huge.
+  const size_t second = 13 + 4 + u32at(13) + 4 + u32at(13 + 4 + u32at(13));
+  std::string huge = bytes;
+  const uint32_t claim = 0x8A000000u;
+  huge.replace(second, 4, reinterpret_cast<const char*>(&claim), 4);
+  const std::string p1 = write("huge.bag", huge);
+  const std::string e1 = errorOf([&] { listBagTopics(p1); });
+  EXPECT_TRUE(has(e1, p1 + ": not a readable ROS 1 bag (record at byte " + std::to_string(second) +
+                          ": its header claims 2315255808 bytes")) << e1;
+  // index_pos pointing into the middle of a record.
+  const size_t f = bytes.find("index_pos=");
+  ASSERT_NE(f, std::string::npos);
+  std::string moved = bytes;
+  const uint64_t inside = second + 2;
+  moved.replace(f + 10, 8, reinterpret_cast<const char*>(&inside), 8);
+  const std::string p2 = write("moved.bag", moved);
+  const std::string e2 = errorOf([&] { RosbagReader r(p2, smallRig(64, 48)); });
+  EXPECT_TRUE(has(e2, "points to byte " + std::to_string(inside) + ", where no record starts")) << e2;
+  // chunk_pos of a chunk info record likewise.
+  const size_t c = bytes.rfind("chunk_pos=");
+  ASSERT_NE(c, std::string::npos);
+  std::string chunk = bytes;
+  chunk.replace(c + 10, 8, reinterpret_cast<const char*>(&inside), 8);
+  const std::string p3 = write("chunk.bag", chunk);
+  EXPECT_TRUE(has(errorOf([&] { listBagTopics(p3); }), "where no record starts"));
+  // The library takes any "#ROS<word> V2.0" first line for a 2.0 bag: so does the check.
+  std::string misspelt = huge;
+  misspelt.replace(0, 13, "#ROSBGA V2.0\n");
+  const std::string p4 = write("misspelt.bag", misspelt);
+  EXPECT_TRUE(has(errorOf([&] { listBagTopics(p4); }), "its header claims 2315255808 bytes"));
+  // The intact bag still opens.
+  EXPECT_FALSE(listBagTopics(full).empty());
   fs::remove_all(dir);
 }
 
