@@ -3,7 +3,7 @@ BUILD_DIR ?= build
 JOBS ?= $(shell nproc)
 CMAKE_FLAGS ?= -DCMAKE_BUILD_TYPE=Release
 
-.PHONY: setup configure build test demo bench asan fuzz clean format
+.PHONY: setup configure build test demo bench asan test-sanitize fuzz clean format
 
 setup:
 	@bash scripts/setup.sh
@@ -28,6 +28,10 @@ asan: setup
 	@cmake --build --preset debug-asan -j $(JOBS)
 	@ctest --preset debug-asan -j $(JOBS)
 
+# The parser tests, fuzz replays and pipeline thread tests under ASan+UBSan (build-san/).
+test-sanitize:
+	@bash scripts/test_sanitize.sh
+
 # libFuzzer on every parser (clang, ASan+UBSan): FUZZ_SECONDS each (default 60); fuzz/README.md.
 fuzz:
 	@bash scripts/fuzz.sh
@@ -36,4 +40,4 @@ format:
 	@find gvio apps bench -name '*.cpp' -o -name '*.hpp' | xargs clang-format -i
 
 clean:
-	@rm -rf $(BUILD_DIR) build-asan build-fuzz $(BUILD_DIR).configure.log build-fuzz.configure.log
+	@rm -rf $(BUILD_DIR) build-asan build-san build-fuzz $(BUILD_DIR).configure.log build-fuzz.configure.log

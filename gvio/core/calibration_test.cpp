@@ -149,7 +149,8 @@ TEST(Calibration, ErrorsNameFileAndField) {
   std::ofstream(path) << "camera_model: pinhole\ndistortion_model: radtan\nresolution: [752, 480]\n"
                          "intrinsics: [1, 1, 1, 1]\ndistortion_coefficients: [0, 0, 0, 0]\n"
                          "T_BS: {rows: 4, cols: 4, data: [2, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1]}\n";
-  EXPECT_THROW(readEurocCameraYaml(path, new SE3()), std::runtime_error);  // not a rotation
+  SE3 T_b_c;
+  EXPECT_THROW(readEurocCameraYaml(path, &T_b_c), std::runtime_error);  // not a rotation
   EXPECT_THROW(readEurocCalibration((dir / "nope").string()), std::runtime_error);
   std::filesystem::remove_all(dir);
 }

@@ -27,8 +27,12 @@ void PrefetchReader::readLoop() {
     }
     if (b.error || !more) {
       b.end = true;
+      // Before the push: the consumer that pops the end may ask for warnings() at once, and the
+      // inner reader is not touched again (set after the push, a consumer could see the end
+      // and still get no warnings; found by the ASan build, whose timing made it happen).
+      finished_ = true;
       queue_.push(std::move(b));
-      break;
+      return;
     }
     const bool frame = ev.type == DatasetEvent::Type::kFrame;
     b.events.push_back(std::move(ev));
