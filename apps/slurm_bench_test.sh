@@ -107,7 +107,11 @@ sequences:
 EOF
 export GVIO_CACHE_DIR=$WORK/cache
 export GVIO_SLURM_POLL_S=0.5
-BENCH=("$GVIO" bench --suite "$WORK/suite.yaml")
+# The solver's wall-clock bound (backend.solver.max_time_s, a safety limit) is the one thing
+# that makes a run depend on the machine's load (docs/pipeline.md, "Determinism"): under
+# `ctest -j` a solve can reach it in one executor and not in the other. Like the unit tests,
+# bound the solver by iterations only.
+BENCH=("$GVIO" bench --suite "$WORK/suite.yaml" --set backend.solver.max_time_s=1000)
 SLURM_FLAGS=(--executor slurm --cpus-per-task 1 --mem 1500 --time 20 --sbatch-arg=--comment=gvio-test)
 
 # 1. Slurm first: the cache is empty, so a job simulates the sequences.
