@@ -348,3 +348,23 @@ TEST_F(Cli, ViewAndReportHtmlNameWhatIsMissing) {
 }
 
 }  // namespace
+
+// `gvio bench`'s executors (docs/bench.md): Slurm options without `--executor slurm`, and the
+// Slurm executor where the Slurm tools are not on PATH, are refused with one line before any
+// run; two configs with one label are refused (labels name the rows and the run folders).
+TEST_F(Cli, BenchExecutorOptionsAreChecked) {
+  const fs::path seq = dataset(20);
+  const std::string base = "bench --datasets " + seq.string() + " --out " + (dir_ / "b").string();
+  Result r = gvio(base + " --configs default --partition cpu");
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.err.find("the Slurm options need --executor slurm"), std::string::npos) << r.err;
+  r = gvio(base + " --configs default --executor slurm", "PATH=/nonexistent ");
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.err.find("--executor slurm needs Slurm's sbatch on PATH"), std::string::npos) << r.err;
+  r = gvio(base + " --configs a:pipeline.max_frames=5,a:pipeline.max_frames=6");
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.err.find("two configs are labelled 'a'"), std::string::npos) << r.err;
+  r = gvio(base + " --configs default --executor pbs");
+  EXPECT_EQ(r.code, 1);
+  EXPECT_FALSE(fs::exists(dir_ / "b" / "runs"));
+}
