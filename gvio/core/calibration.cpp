@@ -111,6 +111,12 @@ std::shared_ptr<const CameraModel> cameraFrom(const YAML::Node& n, const std::st
                                               const std::string& dist_key) {
   const auto res = doubles(n, "resolution", path);
   if (res.size() != 2) fail(path, "field 'resolution' must be [width, height]");
+  // Whole pixels in a sane range before the cast to int (9.7e20 was undefined behaviour,
+  // found by fuzz_calibration).
+  for (double v : res)
+    if (!(v >= 1 && v <= 65535 && v == std::floor(v)))
+      fail(path, "field 'resolution' must be two whole numbers of pixels in [1, 65535], got [" +
+                     std::to_string(res[0]) + ", " + std::to_string(res[1]) + "]");
   const std::string model = need(n, "camera_model", path).as<std::string>();
   const std::string dist = need(n, "distortion_model", path).as<std::string>();
   try {

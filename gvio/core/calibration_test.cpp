@@ -151,6 +151,20 @@ TEST(Calibration, ErrorsNameFileAndField) {
                          "T_BS: {rows: 4, cols: 4, data: [2, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1]}\n";
   SE3 T_b_c;
   EXPECT_THROW(readEurocCameraYaml(path, &T_b_c), std::runtime_error);  // not a rotation
+  // A resolution beyond int (found by fuzz_calibration: 9.7e20 was cast to int, undefined
+  // behaviour), fractional or zero: named before any cast.
+  for (const char* res : {"[9.73307e+20, 480]", "[752.5, 480]", "[752, 0]"}) {
+    std::ofstream(path) << "camera_model: pinhole\ndistortion_model: radtan\nresolution: " << res
+                        << "\nintrinsics: [1, 1, 1, 1]\ndistortion_coefficients: [0, 0, 0, 0]\n"
+                           "T_BS: {rows: 4, cols: 4, data: [1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1]}\n";
+    try {
+      readEurocCameraYaml(path, &T_b_c);
+      ADD_FAILURE() << res << " accepted";
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find("field 'resolution' must be two whole numbers"), std::string::npos)
+          << e.what();
+    }
+  }
   EXPECT_THROW(readEurocCalibration((dir / "nope").string()), std::runtime_error);
   std::filesystem::remove_all(dir);
 }
