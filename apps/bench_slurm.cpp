@@ -339,11 +339,17 @@ std::string sbatch(const SlurmOptions& so, const std::vector<std::string>& extra
   return id;
 }
 
-void writeBenchHtmlQuiet(const std::string& dir) {
+}  // namespace
+
+void writeBenchOutputs(const std::string& out_dir, const BenchLayout& layout,
+                       const std::vector<BenchRun>& runs) {
+  writeBenchTables(out_dir, layout, runs);
+  std::printf("wrote %s/table1.md, table2.md, table.md, table.csv, timing.md, runs.csv\n",
+              out_dir.c_str());
   HtmlReportOptions opt;
   opt.web_dir = webDir();
   try {
-    std::printf("wrote %s\n", writeBenchHtmlReport(dir, opt).c_str());
+    std::printf("wrote %s\n", writeBenchHtmlReport(out_dir, opt).c_str());
   } catch (const MissingWebAssets& e) {
     std::fprintf(stderr, "gvio: warning: report.html not written: %s\n", e.what());
   } catch (const std::exception& e) {
@@ -351,12 +357,10 @@ void writeBenchHtmlQuiet(const std::string& dir) {
   }
 }
 
-std::string readText(const fs::path& f) {
-  std::ifstream in(f);
-  return std::string(std::istreambuf_iterator<char>(in), {});
+void printBenchTable1(const std::string& out_dir) {
+  std::ifstream in(fs::path(out_dir) / "table1.md");
+  std::printf("%s", std::string(std::istreambuf_iterator<char>(in), {}).c_str());
 }
-
-}  // namespace
 
 void readSlurmConfig(const std::string& file, SlurmOptions* so) {
   YAML::Node n;
@@ -524,7 +528,7 @@ int runBenchSlurm(const BenchPlan& plan, const SlurmOptions& so, bool resume,
                  merge_job.c_str(), (sdir / "logs" / "merge.out").string().c_str());
     return 1;
   }
-  std::printf("%s", readText(fs::path(plan.out_dir) / "table1.md").c_str());
+  printBenchTable1(plan.out_dir);
   const int missing = merged.value("no_result", 0);
   if (missing > 0) {
     std::fprintf(stderr,
@@ -592,12 +596,9 @@ void addBenchJobs(CLI::App& app, ExitCode* rc) {
       return s->second == "COMPLETED" ? "NO_RECORD" : s->second;
     };
     const std::vector<BenchRun> runs = collectBenchRuns(p, state_of);
-    writeBenchTables(p.out_dir, p.layout, runs);
+    writeBenchOutputs(p.out_dir, p.layout, runs);
     int no_result = 0;
     for (const auto& r : runs) no_result += r.state != "COMPLETED";
-    std::printf("wrote %s/table1.md, table2.md, table.md, table.csv, timing.md, runs.csv\n",
-                p.out_dir.c_str());
-    writeBenchHtmlQuiet(p.out_dir);
     writeFileAtomic((fs::path(slurmDir(p)) / "merged.json").string(),
                     json{{"runs", runs.size()}, {"no_result", no_result}}.dump() + "\n");
   });

@@ -83,6 +83,13 @@ void readSlurmConfig(const std::string& file, SlurmOptions* so);
 int runBenchSlurm(const BenchPlan& plan, const SlurmOptions& so, bool resume,
                   const std::atomic<bool>* stop);
 
+// The bench's outputs, for both executors: the tables and runs.csv from `runs` (said on
+// stdout) and report.html (web libraries missing: a warning only).
+void writeBenchOutputs(const std::string& out_dir, const BenchLayout& layout,
+                       const std::vector<BenchRun>& runs);
+// Prints OUT/table1.md.
+void printBenchTable1(const std::string& out_dir);
+
 // The hidden subcommands the Slurm jobs run: `gvio bench-task --plan FILE (--task N |
 // --generate N)` and `gvio bench-merge --plan FILE`.
 void addBenchJobs(CLI::App& app, ExitCode* rc);

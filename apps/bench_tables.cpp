@@ -16,14 +16,6 @@ using nlohmann::json;
 
 namespace {
 
-std::vector<std::string> split(const std::string& s, char sep) {
-  std::vector<std::string> out;
-  std::stringstream ss(s);
-  for (std::string item; std::getline(ss, item, sep);)
-    if (!item.empty()) out.push_back(item);
-  return out;
-}
-
 struct Cell {
   std::vector<double> ate;  // successful runs
   int runs = 0, failures = 0;
@@ -52,11 +44,19 @@ std::string fmtAte(const Cell& c) {
 
 }  // namespace
 
+std::vector<std::string> splitList(const std::string& s, char sep) {
+  std::vector<std::string> out;
+  std::stringstream ss(s);
+  for (std::string item; std::getline(ss, item, sep);)
+    if (!item.empty()) out.push_back(item);
+  return out;
+}
+
 BenchConfig parseConfigSpec(const std::string& spec) {
   BenchConfig c;
   const auto colon = spec.find(':');
   std::string head = spec.substr(0, colon);
-  if (colon != std::string::npos) c.overrides = split(spec.substr(colon + 1), ';');
+  if (colon != std::string::npos) c.overrides = splitList(spec.substr(colon + 1), ';');
   const auto eq = head.find('=');
   if (eq != std::string::npos) {
     c.label = head.substr(0, eq);

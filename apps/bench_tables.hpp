@@ -19,6 +19,9 @@ struct BenchConfig {
   std::vector<std::string> overrides;  // key=value, --set ones included
 };
 
+// The non-empty items of `s` split at `sep`, untrimmed (config specs, dataset lists).
+std::vector<std::string> splitList(const std::string& s, char sep);
+
 // "default" | "path/to/preset.yaml" | "label:key=value;key=value" | "label=preset.yaml:k=v"
 BenchConfig parseConfigSpec(const std::string& spec);
 

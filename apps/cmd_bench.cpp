@@ -22,20 +22,11 @@
 #include "apps/run_common.hpp"
 #include "gvio/core/atomic_file.hpp"
 #include "gvio/io/dataset_catalog.hpp"
-#include "gvio/report/html_report.hpp"
 
 namespace gvio::cli {
 namespace fs = std::filesystem;
 
 namespace {
-
-std::vector<std::string> split(const std::string& s, char sep) {
-  std::vector<std::string> out;
-  std::stringstream ss(s);
-  for (std::string item; std::getline(ss, item, sep);)
-    if (!item.empty()) out.push_back(item);
-  return out;
-}
 
 struct SuiteOptions {
   std::string suite, cache, half = "all";
@@ -63,7 +54,7 @@ std::vector<CatalogEntry> benchEntries(const std::string& datasets, const std::s
   if (datasets.empty() && so.suite.empty()) throw std::runtime_error("bench: give --datasets or --suite");
   std::vector<CatalogEntry> entries;
   if (!datasets.empty()) {
-    entries = resolveDatasets(split(datasets, ','), root, missing);
+    entries = resolveDatasets(splitList(datasets, ','), root, missing);
     for (const auto& m : *missing) std::fprintf(stderr, "bench: not found under '%s': %s\n", root.c_str(), m.c_str());
   }
   if (!so.suite.empty()) {
@@ -90,21 +81,6 @@ std::vector<CatalogEntry> benchEntries(const std::string& datasets, const std::s
   return entries;
 }
 
-}  // namespace
-
-namespace {
-// report.html of the bench folder (docs/report.md); libraries missing: a warning only.
-void writeBenchHtml(const std::string& dir) {
-  HtmlReportOptions opt;
-  opt.web_dir = webDir();
-  try {
-    std::printf("wrote %s\n", writeBenchHtmlReport(dir, opt).c_str());
-  } catch (const MissingWebAssets& e) {
-    std::fprintf(stderr, "gvio: warning: report.html not written: %s\n", e.what());
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "gvio: error: report.html not written: %s\n", e.what());
-  }
-}
 }  // namespace
 
 void addBench(CLI::App& app, ExitCode* rc) {
@@ -238,11 +214,8 @@ void addBench(CLI::App& app, ExitCode* rc) {
       writeBenchRunsCsv(plan.out_dir, done);  // progress, rewritten whole after each run
     }
     if (reused) std::fprintf(stderr, "bench: --resume: %zu of %zu runs kept from %s\n", reused, plan.tasks.size(), out->c_str());
-    writeBenchTables(*out, layout, done);
-    std::printf("wrote %s/table1.md, table2.md, table.md, table.csv, timing.md, runs.csv\n", out->c_str());
-    writeBenchHtml(*out);
-    std::ifstream show(fs::path(*out) / "table1.md");
-    std::printf("%s", std::string(std::istreambuf_iterator<char>(show), {}).c_str());
+    writeBenchOutputs(*out, layout, done);
+    printBenchTable1(*out);
     rc->value = stop->load() ? 130 : 0;
   });
   addBenchJobs(app, rc);

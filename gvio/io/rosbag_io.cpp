@@ -84,8 +84,9 @@ void checkBagRecords(const std::string& path) {
     if (!in.read(reinterpret_cast<char*>(b), 4)) fail(at, "cut inside a length");
     return uint32_t(b[0]) | uint32_t(b[1]) << 8 | uint32_t(b[2]) << 16 | uint32_t(b[3]) << 24;
   };
-  // The header's fields (u32 length, "name=value"); op and the u64 positions are kept.
-  const auto fields = [&](uint64_t at, uint32_t len, uint8_t* op, uint64_t* pos, const char* pos_name) {
+  // The header's fields (u32 length, "name=value"): its op, and the u64 position it points
+  // to (index_pos of the bag header, chunk_pos of a chunk info; UINT64_MAX when none).
+  const auto fields = [&](uint64_t at, uint32_t len, uint8_t* op, uint64_t* ref) {
     std::string h(len, '\0');
     in.seekg(static_cast<std::streamoff>(at));
     if (!in.read(h.data(), len)) fail(at, "cut inside its header");
@@ -98,10 +99,10 @@ void checkBagRecords(const std::string& path) {
       if (eq != std::string::npos) {
         const std::string name = f.substr(0, eq), value = f.substr(eq + 1);
         if (name == "op" && value.size() == 1) *op = uint8_t(value[0]);
-        if (name == pos_name && value.size() == 8) {
+        if ((name == "index_pos" || name == "chunk_pos") && value.size() == 8) {
           uint64_t v = 0;
           for (int k = 7; k >= 0; --k) v = v << 8 | uint8_t(value[k]);
-          *pos = v;
+          *ref = v;
         }
       }
       i += 4 + fl;
@@ -116,8 +117,7 @@ void checkBagRecords(const std::string& path) {
     uint8_t op = 0;
     uint64_t ref = UINT64_MAX;
     const uint8_t kBagHeader = 0x03, kChunkInfo = 0x06;
-    fields(pos + 4, hl, &op, &ref, "index_pos");
-    if (op == kChunkInfo) fields(pos + 4, hl, &op, &ref, "chunk_pos");
+    fields(pos + 4, hl, &op, &ref);
     const uint64_t data_at = pos + 4 + hl;
     if (size - data_at < 4) fail(pos, "cut before its data length");
     const uint32_t dl = u32(data_at);
