@@ -4,10 +4,10 @@
 # build-san/, RelWithDebInfo, no LibTorch, no benchmarks (docs/pipeline.md, "Sanitizers").
 #   parsers: gvio_core_tests, gvio_io_tests (every reader and its bad-input tests) and the
 #            replays of the fuzz targets that need only those libraries (fuzz/README.md);
-#            the subset that fits CI's budget (~8 min on 2 cores);
+#            the subset run in CI (its time there is not measured separately);
 #   all:     + the pipeline's bounded queue, prefetch reader, stop flag, reader errors and
 #            threaded run on a short simulated sequence, and the ply and config replays (the
-#            whole library stack: ~28 min on 2 cores).
+#            whole library stack: 28 min from empty, measured once on the 2-core VM).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 B=${SAN_BUILD_DIR:-build-san}
