@@ -3,7 +3,10 @@ BUILD_DIR ?= build
 JOBS ?= $(shell nproc)
 CMAKE_FLAGS ?= -DCMAKE_BUILD_TYPE=Release
 
-.PHONY: setup configure build test demo bench asan test-sanitize fuzz clean format
+.PHONY: setup configure build test demo bench asan test-sanitize fuzz clean format install
+
+# cmake --install into PREFIX (default /usr/local): bin/gvio, share/gvio, the CMake package.
+PREFIX ?= /usr/local
 
 setup:
 	@bash scripts/setup.sh
@@ -17,7 +20,9 @@ build: configure
 test: build
 	@cd $(BUILD_DIR) && ctest --output-on-failure -j $(JOBS)
 
-demo: build
+# The demo builds only the gvio binary (not the tests and benchmarks).
+demo: configure
+	@cmake --build $(BUILD_DIR) -j $(JOBS) --target gvio
 	@$(BUILD_DIR)/bin/gvio demo
 
 bench: build
@@ -35,6 +40,9 @@ test-sanitize:
 # libFuzzer on every parser (clang, ASan+UBSan): FUZZ_SECONDS each (default 60); fuzz/README.md.
 fuzz:
 	@bash scripts/fuzz.sh
+
+install: build
+	@cmake --install $(BUILD_DIR) --prefix $(PREFIX)
 
 format:
 	@find gvio apps bench -name '*.cpp' -o -name '*.hpp' | xargs clang-format -i

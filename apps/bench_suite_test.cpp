@@ -78,7 +78,9 @@ TEST(BenchSuite, TheHardSuiteIsWellFormed) {
     seeds.insert(sim->get_option("--seed")->as<std::string>());
     for (const char* flag : {"--trajectory", "--imu-from", "--textures"}) {
       CLI::Option* o = sim->get_option_no_throw(flag);
-      if (o && o->count() > 0) EXPECT_TRUE(fs::exists(o->as<std::string>())) << q.name << " " << flag;
+      if (o && o->count() > 0) {
+        EXPECT_TRUE(fs::exists(o->as<std::string>())) << q.name << " " << flag;
+      }
     }
   }
   EXPECT_EQ(seeds.size(), s.sequences.size()) << "every sequence has its own seed";

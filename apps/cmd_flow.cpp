@@ -22,6 +22,7 @@
 #include "gvio/core/atomic_file.hpp"
 #include "gvio/learned/npy.hpp"
 #include "gvio/learned/searaft_flow.hpp"
+#include "gvio/learned/torch_runtime.hpp"
 
 #include <ATen/Parallel.h>
 
@@ -53,7 +54,7 @@ int runFlow(const FlowRequest& q) {
   searaft::FlowOptions opt;
   opt.iters = q.iters;
   opt.scale = q.scale;
-  opt.threads = q.threads;
+  searaft::configureTorchRuntime(q.threads);  // process-wide: the application's to set
   searaft::FlowEngine engine(q.weights, q.model, opt);
   fs::create_directories(q.out);
 

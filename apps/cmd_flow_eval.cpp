@@ -23,6 +23,7 @@
 #include "gvio/frontend/stereo_matcher.hpp"
 #include "gvio/learned/flow_metrics.hpp"
 #include "gvio/learned/searaft_matcher.hpp"
+#include "gvio/learned/torch_runtime.hpp"
 #include "gvio/learned/stereo_data.hpp"
 #ifdef GVIO_HAVE_PIPELINE
 #include "gvio/pipeline/system_config.hpp"
@@ -127,6 +128,7 @@ int runFlowEval(const FlowEvalRequest& q) {
   if (q.iters >= 0) sc.iters = q.iters;
   if (q.scale != 99) sc.scale = q.scale;
   if (q.threads > 0) sc.threads = q.threads;
+  if (q.matcher == "searaft") searaft::configureTorchRuntime(sc.threads);
   const searaft::StereoDataset data(splitList(q.dataset));
   GridDetector detector(fc.detector);
   Pools p;

@@ -22,6 +22,7 @@
 
 #include "apps/commands.hpp"
 #include "gvio/learned/searaft_trainer.hpp"
+#include "gvio/learned/torch_runtime.hpp"
 
 namespace gvio::cli {
 namespace {
@@ -83,7 +84,7 @@ std::vector<searaft::StereoSample> heldOut(const TrainRequest& q, searaft::Augme
 
 int runTrain(const TrainRequest& q) {
   const searaft::TrainOptions o = optionsOf(q);
-  at::set_num_threads(q.threads);
+  searaft::configureTorchRuntime(q.threads);  // process-wide: the application's to set
   const searaft::StereoDataset data(splitList(q.data));
   searaft::Trainer tr(o);
   fs::create_directories(q.out);

@@ -39,14 +39,27 @@ std::unique_ptr<DatasetReader> openDataset(const std::string& path, const Datase
   return gvio::openDataset(path, cfg, configDir());
 }
 
+namespace {
+// <prefix>/share/gvio/<sub> beside an installed binary (<prefix>/bin/gvio), else "".
+std::string installedDataDir(const char* sub) {
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (ec) return "";
+  const fs::path d = exe.parent_path().parent_path() / "share" / "gvio" / sub;
+  return fs::is_directory(d, ec) ? d.string() : "";
+}
+}  // namespace
+
 std::string configDir() {
   if (const char* env = std::getenv("GVIO_CONFIG_DIR")) return env;
-  return GVIO_DEFAULT_CONFIG_DIR;
+  const std::string installed = installedDataDir("configs");
+  return installed.empty() ? GVIO_DEFAULT_CONFIG_DIR : installed;
 }
 
 std::string webDir() {
   if (const char* env = std::getenv("GVIO_WEB_DIR")) return env;
-  return GVIO_DEFAULT_WEB_DIR;
+  const std::string installed = installedDataDir("web");
+  return installed.empty() ? GVIO_DEFAULT_WEB_DIR : installed;
 }
 
 void writeHtmlInto(const std::string& dir, RunOutputs* o) {

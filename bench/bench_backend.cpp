@@ -3,7 +3,7 @@
 //   build/bin/bench_backend [--benchmark_filter=...]
 #include <benchmark/benchmark.h>
 
-#include "gvio/backend/backend_test_sim.hpp"
+#include "gvio_testing/backend_sim.hpp"
 #include "gvio/backend/estimator.hpp"
 
 namespace {

@@ -16,6 +16,7 @@
 #include <string>
 
 #include "gvio/learned/searaft_flow.hpp"
+#include "gvio/learned/torch_runtime.hpp"
 #include "gvio/learned/searaft_train.hpp"
 
 namespace {
@@ -58,7 +59,8 @@ void BM_Searaft(benchmark::State& st) {
   o.scale = static_cast<int>(st.range(1));
   const bool temporal = st.range(2) != 0;
   const bool xs = st.range(3) != 0;
-  if (const char* t = std::getenv("GVIO_BENCH_THREADS")) o.threads = std::atoi(t);
+  gvio::searaft::configureTorchRuntime(
+      std::getenv("GVIO_BENCH_THREADS") ? std::atoi(std::getenv("GVIO_BENCH_THREADS")) : 0);
   gvio::searaft::FlowEngine e(xs ? netXs() : net(), o);
   const cv::Mat a = image(0), b = image(1);
   double parts[5] = {0, 0, 0, 0, 0};

@@ -1,5 +1,6 @@
 # gvio_module(NAME name SOURCES ... DEPS ...)
-#   One static library per module, target gvio_<name>, alias gvio::<name>.
+#   One static library per module, target gvio_<name>, alias gvio::<name>; installed (with
+#   `cmake --install`) into the export set gvioTargets as gvio::<name>.
 #   Every <x>_test.cpp in the module folder is compiled into one test binary
 #   gvio_<name>_tests, registered with ctest through gtest_discover_tests.
 function(gvio_module)
@@ -7,7 +8,10 @@ function(gvio_module)
   set(target gvio_${M_NAME})
   add_library(${target} STATIC ${M_SOURCES})
   add_library(gvio::${M_NAME} ALIAS ${target})
-  target_include_directories(${target} PUBLIC ${PROJECT_SOURCE_DIR})
+  target_include_directories(${target} PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
+                                               $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+  set_target_properties(${target} PROPERTIES EXPORT_NAME ${M_NAME})
+  install(TARGETS ${target} EXPORT gvioTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
   target_link_libraries(${target} PUBLIC ${M_DEPS})
   if(GVIO_BUILD_TESTS)
     file(GLOB tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)

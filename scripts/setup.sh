@@ -9,7 +9,7 @@ packages=(
   libeigen3-dev libopencv-dev libceres-dev libyaml-cpp-dev libcli11-dev
   nlohmann-json3-dev libspdlog-dev libfmt-dev libtbb-dev
   libgtest-dev libgmock-dev libbenchmark-dev
-  # ROS 1 bags (VIODE): gvio/io/rosbag_io.cpp; without them the bag reader is not built.
+  # ROS 1 bags (VIODE): gvio/io/rosbag_read.cpp and friends; without them the bag reader is not built.
   librosbag-storage-dev libsensor-msgs-dev libnav-msgs-dev
 )
 # `gvio bench --executor slurm` and its test (a one-node cluster on localhost, tests/slurm):

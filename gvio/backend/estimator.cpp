@@ -1,6 +1,5 @@
+// Estimator: frame intake, IMU buffering and prediction, state access, status and statistics.
 #include "gvio/backend/estimator.hpp"
-
-#include "gvio/backend/window_solver.hpp"
 
 #include <ceres/ceres.h>
 
@@ -11,15 +10,20 @@
 #include "gvio/backend/estimator_internal.hpp"
 #include "gvio/backend/initializer.hpp"
 #include "gvio/backend/manifold.hpp"
+#include "gvio/backend/window_solver.hpp"
 
 namespace gvio {
 
 const char* toString(EstimatorStatus s) {
   switch (s) {
-    case EstimatorStatus::kUninitialized: return "uninitialized";
-    case EstimatorStatus::kTracking: return "tracking";
-    case EstimatorStatus::kLost: return "lost";
-    case EstimatorStatus::kDiverged: return "diverged";
+    case EstimatorStatus::kUninitialized:
+      return "uninitialized";
+    case EstimatorStatus::kTracking:
+      return "tracking";
+    case EstimatorStatus::kLost:
+      return "lost";
+    case EstimatorStatus::kDiverged:
+      return "diverged";
   }
   return "?";
 }
@@ -40,8 +44,9 @@ Estimator::Estimator(const RigCalibration& rig, const BackendConfig& cfg)
     : rig_(rig), imu_calib_(rig.imu), cfg_(cfg), g_w_(0.0, 0.0, -cfg.gravity) {
   if (!rig_.stereo.valid()) throw std::invalid_argument("Estimator: stereo calibration missing");
   if (cfg_.max_keyframes < 2 || cfg_.num_recent < 1)
-    throw std::invalid_argument("Estimator: backend.window.max_keyframes must be >= 2 and "
-                                "backend.window.num_recent >= 1");
+    throw std::invalid_argument(
+        "Estimator: backend.window.max_keyframes must be >= 2 and "
+        "backend.window.num_recent >= 1");
   imu_calib_.gyro_noise_density *= cfg_.imu_noise_scale;
   imu_calib_.accel_noise_density *= cfg_.imu_noise_scale;
   imu_calib_.gyro_random_walk *= cfg_.imu_noise_scale * cfg_.bias_walk_scale;
@@ -102,7 +107,7 @@ State Estimator::predict(const State& from, const ImuPreintegrator& preint) cons
 
 void Estimator::addImu(const ImuSample& s) {
   if (!s.gyro.allFinite() || !s.accel.allFinite()) return;  // unsafe to integrate: skip
-  if (!imu_.empty() && s.t <= imu_.back().t) return;          // non-monotonic: skip
+  if (!imu_.empty() && s.t <= imu_.back().t) return;        // non-monotonic: skip
   if (first_data_t_ < 0) first_data_t_ = s.t;
   imu_.push_back(s);
 }
@@ -254,8 +259,8 @@ void Estimator::addObservations(FrameState* f, const FrameObservations& obs) {
         FeatureObservation& p = it->second;
         c.has_velocity = true;
         c.vel_left = (c.uv_left - p.uv_left) / dt;
-        c.vel_right = c.has_right && p.has_right ? Vec2((c.uv_right - p.uv_right) / dt)
-                                                 : c.vel_left;
+        c.vel_right =
+            c.has_right && p.has_right ? Vec2((c.uv_right - p.uv_right) / dt) : c.vel_left;
         p.has_forward = true;
         p.fwd_left = c.vel_left;
         p.fwd_right = c.vel_right;
@@ -263,551 +268,6 @@ void Estimator::addObservations(FrameState* f, const FrameObservations& obs) {
     }
     f->obs[o.id] = c;
   }
-}
-
-void Estimator::startWindow(const FrameObservations& obs, const State& s) {
-  auto f = std::make_unique<FrameState>();
-  f->t = obs.t;
-  f->frame_index = obs.frame_index;
-  f->keyframe = true;
-  poseToParams(s.T_w_b, f->pose.data());
-  for (int i = 0; i < 3; ++i) {
-    f->sb[i] = s.v_w[i];
-    f->sb[3 + i] = s.b_g[i];
-    f->sb[6 + i] = s.b_a[i];
-  }
-  addObservations(f.get(), obs);
-  window_.push_back(std::move(f));
-  FrameState* cur = window_.back().get();
-  createLandmarks(cur);
-
-  // Initial prior: gauge (position, yaw) and the initializer's uncertainty (roll/pitch,
-  // velocity, biases). Rotation sigmas are about world axes; the tangent is the body frame,
-  // so the rotation rows are diag(1/sigma) R_w_b (dtheta_w = R dphi_b).
-  prior_ = std::make_unique<Prior>();
-  prior_->blocks = {{cur, true}, {cur, false}};
-  prior_->x_bar = {std::vector<double>(cur->pose.begin(), cur->pose.end()),
-                   std::vector<double>(cur->sb.begin(), cur->sb.end())};
-  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(15, 15);
-  J.block<3, 3>(0, 0) = Mat3::Identity() / cfg_.init_prior_sigma_p;
-  const Vec3 inv_rot(1.0 / cfg_.init_prior_sigma_rp, 1.0 / cfg_.init_prior_sigma_rp,
-                     1.0 / cfg_.init_prior_sigma_yaw);
-  J.block<3, 3>(3, 3) = inv_rot.asDiagonal() * s.T_w_b.rotation();
-  J.block<3, 3>(6, 6) = Mat3::Identity() / cfg_.init_prior_sigma_v;
-  J.block<3, 3>(9, 9) = Mat3::Identity() / cfg_.init_prior_sigma_bg;
-  J.block<3, 3>(12, 12) = Mat3::Identity() / cfg_.init_prior_sigma_ba;
-  // The time offsets' priors: the configured mean and sigma of td (a restart keeps the
-  // estimates and starts from them), zero +- its sigma for the right camera's delay.
-  auto addScalarPrior = [&](ScalarState* st, double sigma) {
-    prior_->blocks.push_back({nullptr, false, &st->x});
-    prior_->x_bar.push_back({st->x});
-    const int n = static_cast<int>(J.rows());
-    J.conservativeResize(n + 1, n + 1);
-    J.row(n).setZero();
-    J.col(n).setZero();
-    J(n, n) = 1.0 / sigma;
-    st->has_fej = true;
-    st->fej = st->x;
-  };
-  if (cfg_.time_offset_estimate) addScalarPrior(&td_, cfg_.time_offset_prior_sigma_s);
-  if (estimatesRightOffset()) addScalarPrior(&dtr_, cfg_.time_offset_right_prior_sigma_s);
-  prior_->J = J;
-  prior_->r = Eigen::VectorXd::Zero(J.rows());
-  cur->has_fej_pose = cur->has_fej_sb = true;
-  cur->fej_pose = cur->pose;
-  cur->fej_sb = cur->sb;
-  stats_.prior_dim = static_cast<int>(J.rows());
-  initialized_ = true;
-  status_ = EstimatorStatus::kTracking;
-  init_frames_.clear();
-}
-
-bool Estimator::tryInitialize(const FrameObservations& obs) {
-  init_frames_.push_back(obs);
-  while (static_cast<int>(init_frames_.size()) > std::max(2, cfg_.init_moving_frames))
-    init_frames_.pop_front();
-  // Standstill: IMU quiet over the window and (when available) no image motion.
-  const TimeNs t_begin = obs.t - secToNs(cfg_.init_standstill_window_s);
-  if (!imu_.empty() && imu_.front().t <= t_begin) {
-    std::vector<ImuSample> win;
-    for (const auto& s : imu_)
-      if (s.t >= t_begin && s.t <= obs.t) win.push_back(s);
-    const StandstillResult st = detectStandstill(win, cfg_.init_standstill_max_gyro_std,
-                                                 cfg_.init_standstill_max_accel_std);
-    // The median, not the mean: a moving object in front of a still camera must not turn a
-    // standstill into a "moving start" aligned to the object's motion.
-    const bool still_image =
-        medianImageMotionPx(init_frames_.front(), obs) < cfg_.init_min_motion_px;
-    if (st.ok && still_image) {
-      State s;
-      s.t = obs.t;
-      s.T_w_b = SE3(st.R_w_b, Vec3::Zero());
-      s.b_g = st.mean_gyro;
-      stats_.init_method = "standstill";
-      startWindow(obs, s);
-      return true;
-    }
-  }
-  // Moving start: visual-inertial alignment over the buffered frames. Without image motion
-  // it is degenerate: wait for the standstill test instead.
-  if (static_cast<int>(init_frames_.size()) < cfg_.init_moving_frames) return false;
-  if (medianImageMotionPx(init_frames_.front(), obs) < cfg_.init_min_motion_px) return false;
-  std::vector<FrameObservations> frames(init_frames_.begin(), init_frames_.end());
-  std::vector<SE3> T_b0_bk;
-  if (!estimateStereoPoses(rig_.stereo, frames, cfg_.init_min_features,
-                           cfg_.lm_max_stereo_error_px, &T_b0_bk))
-    return false;
-  std::vector<ImuPreintegrator> preints;
-  for (size_t k = 1; k < frames.size(); ++k) {
-    auto p = preintegrate(frames[k - 1].t, frames[k].t, Vec3::Zero(), Vec3::Zero());
-    if (!p) return false;
-    preints.push_back(*p);
-  }
-  const Vec3 bg = solveGyroBias(T_b0_bk, &preints);
-  const AlignmentResult al = alignVisualInertial(T_b0_bk, preints, cfg_.gravity);
-  if (!al.ok || bg.norm() > cfg_.max_bias_g) return false;
-  const Mat3 R_w_b0 = gravityAlignedRotation(-al.g_b0);
-  State s;
-  s.t = obs.t;
-  s.T_w_b = SE3(Mat3(R_w_b0 * T_b0_bk.back().rotation()), R_w_b0 * T_b0_bk.back().translation());
-  s.v_w = R_w_b0 * al.v_b0.back();
-  s.b_g = bg;
-  stats_.init_method = "moving";
-  startWindow(obs, s);
-  return true;
-}
-
-// Zero-velocity test over [t_ref, t_cur], t_ref the oldest window frame at most
-// zupt_window_s back (right after initialization only the previous frame): quiet IMU and a
-// still image (median feature displacement: moving objects on fewer than half of the tracks
-// do not count).
-bool Estimator::detectStatic(const FrameState& cur) const {
-  const FrameState* ref = nullptr;
-  for (const auto& f : window_) {
-    if (f.get() == &cur) break;
-    if (nsToSec(cur.t - f->t) <= cfg_.zupt_window_s + 1e-6) {
-      ref = f.get();
-      break;
-    }
-  }
-  if (!ref) return false;
-  int shared = 0;
-  const double motion = medianImageMotionPx(ref->obs, cur.obs, &shared);
-  if (shared < cfg_.zupt_min_tracks || !(motion < cfg_.zupt_max_motion_px)) return false;
-  std::vector<ImuSample> win;
-  for (const auto& s : imu_)
-    if (s.t >= ref->t && s.t <= cur.t) win.push_back(s);
-  return detectStandstill(win, cfg_.zupt_max_gyro_std, cfg_.zupt_max_accel_std).ok;
-}
-
-void Estimator::recordStatic(const FrameState& cur) {
-  stats_.last_static = cur.is_static;
-  if (!cur.is_static) return;
-  ++stats_.static_frames;
-  const double speed = Eigen::Map<const Vec3>(cur.sb.data()).norm();
-  stats_.max_static_speed = std::max(stats_.max_static_speed, speed);
-  if (!(speed <= cfg_.zupt_max_static_speed)) ++stats_.static_speed_violations;
-}
-
-bool Estimator::isKeyframe(const FrameState& f) const {
-  const FrameState* kf = nullptr;
-  for (auto it = window_.rbegin(); it != window_.rend(); ++it)
-    if ((*it)->keyframe && it->get() != &f) {
-      kf = it->get();
-      break;
-    }
-  if (!kf) return true;
-  if (nsToSec(f.t - kf->t) > cfg_.kf_max_interval_s) return true;
-  // Rotation-compensated parallax: rotate the keyframe's bearing into the current camera.
-  const SE3& T_b_c0 = rig_.stereo.T_b_c(0);
-  const Mat3 R_c_ckf = (poseFromParams(f.pose.data()) * T_b_c0).rotation().transpose() *
-                       (poseFromParams(kf->pose.data()) * T_b_c0).rotation();
-  const CameraModel& cam = rig_.stereo.camera(0);
-  double parallax = 0.0;
-  int tracked = 0, parallax_n = 0, landmarks_seen = 0;
-  for (const auto& [id, o] : f.obs) {
-    auto lm = landmarks_.find(id);
-    if (lm != landmarks_.end() && lm->second.host->t < f.t) ++landmarks_seen;
-    auto it = kf->obs.find(id);
-    if (it == kf->obs.end()) continue;
-    ++tracked;
-    Vec3 b;
-    Vec2 uv;
-    if (cam.unproject(it->second.uv_left, &b) && cam.project(R_c_ckf * b, &uv)) {
-      parallax += (uv - o.uv_left).norm();
-      ++parallax_n;
-    }
-  }
-  if (landmarks_seen < cfg_.kf_min_tracked_landmarks) return true;
-  if (!kf->obs.empty() && tracked < cfg_.kf_min_tracked_ratio * kf->obs.size()) return true;
-  return parallax_n > 0 && parallax / parallax_n > cfg_.kf_min_parallax_px;
-}
-
-void Estimator::createLandmarks(FrameState* f) {
-  // Landmark budget: count the live landmarks this keyframe observes per grid cell, then add
-  // new ones emptiest cell first (longest-tracked, then most certain stereo match first within
-  // a cell) until the frame observes lm_max_per_frame landmarks.
-  const CameraModel& cam = rig_.stereo.camera(0);
-  const int cell = std::max(8, cfg_.lm_grid_px);
-  const int cols = std::max(1, (cam.width() + cell - 1) / cell);
-  const int rows = std::max(1, (cam.height() + cell - 1) / cell);
-  auto cellOf = [&](const Vec2& uv) {
-    const int cx = std::clamp(static_cast<int>(uv.x() / cell), 0, cols - 1);
-    const int cy = std::clamp(static_cast<int>(uv.y() / cell), 0, rows - 1);
-    return cy * cols + cx;
-  };
-  std::vector<int> occupancy(cols * rows, 0);
-  std::vector<std::vector<const FeatureObservation*>> cand(cols * rows);
-  int observed = 0;
-  for (const auto& [id, o] : f->obs) {
-    if (landmarks_.count(id)) {
-      ++occupancy[cellOf(o.uv_left)];
-      ++observed;
-    } else if (o.has_right) {
-      cand[cellOf(o.uv_left)].push_back(&o);
-    }
-  }
-  int budget = cfg_.lm_max_new_per_keyframe;
-  if (cfg_.lm_max_per_frame > 0) budget = std::min(budget, cfg_.lm_max_per_frame - observed);
-  if (budget <= 0) return;
-  for (auto& c : cand)
-    std::sort(c.begin(), c.end(), [](const FeatureObservation* a, const FeatureObservation* b) {
-      if (a->track_length != b->track_length) return a->track_length > b->track_length;
-      const double ta = a->cov_right.trace(), tb = b->cov_right.trace();
-      if (ta != tb) return ta < tb;
-      return a->id < b->id;  // deterministic
-    });
-  // Min-heap of (occupancy, cell) over cells that still have candidates.
-  using Entry = std::pair<int, int>;
-  std::priority_queue<Entry, std::vector<Entry>, std::greater<Entry>> heap;
-  std::vector<size_t> next(cand.size(), 0);
-  for (size_t c = 0; c < cand.size(); ++c)
-    if (!cand[c].empty()) heap.push({occupancy[c], static_cast<int>(c)});
-  int created = 0;
-  while (created < budget && !heap.empty()) {
-    const int c = heap.top().second;
-    heap.pop();
-    bool made = false;
-    while (!made && next[c] < cand[c].size()) {
-      const FeatureObservation& o = *cand[c][next[c]++];
-      Landmark lm;
-      double depth = 0.0;
-      if (!triangulateStereo(rig_.stereo, o, &lm.bearing, &depth, cfg_.lm_max_stereo_error_px))
-        continue;
-      if (depth < cfg_.lm_min_depth || depth > cfg_.lm_max_depth) continue;
-      lm.id = o.id;
-      lm.host = f;
-      lm.inv_depth = 1.0 / depth;
-      landmarks_[o.id] = lm;
-      made = true;
-    }
-    if (!made) continue;  // cell exhausted
-    ++created;
-    if (next[c] < cand[c].size()) heap.push({++occupancy[c], c});
-  }
-}
-
-std::vector<VisualTerm> Estimator::visualTerms(const Landmark& lm) const {
-  std::vector<VisualTerm> out;
-  auto h = lm.host->obs.find(lm.id);
-  if (h != lm.host->obs.end() && h->second.has_right)
-    out.push_back({lm.host, 1, true, &h->second});
-  // The window is in time order: start after the host.
-  auto first = std::upper_bound(
-      window_.begin(), window_.end(), lm.host->t,
-      [](TimeNs t, const std::unique_ptr<FrameState>& f) { return t < f->t; });
-  for (auto fi = first; fi != window_.end(); ++fi) {
-    const auto& f = *fi;
-    auto it = f->obs.find(lm.id);
-    if (it == f->obs.end()) continue;
-    out.push_back({f.get(), 0, false, &it->second});
-    if (it->second.has_right) out.push_back({f.get(), 1, false, &it->second});
-  }
-  return out;
-}
-
-void Estimator::imageVelocity(const FeatureObservation& o, bool right, Vec2* v0,
-                              Vec2* v1) const {
-  // The correction moves an observation taken at t + td back to t: the mean velocity over
-  // that interval, the velocity at t + td / 2. The backward difference is centred dt/2
-  // before the observation, the forward one dt/2 after it: interpolated linearly in time to
-  // t + td / 2, v(td) = (b + f) / 2 + td (b - f) / (2 dt) (dt: the smoothed frame interval).
-  const Vec2 b = right ? o.vel_right : o.vel_left;
-  const Vec2 f = right ? o.fwd_right : o.fwd_left;
-  v1->setZero();
-  if (!o.has_velocity) {
-    *v0 = o.has_forward ? f : Vec2::Zero();
-  } else if (!o.has_forward) {
-    *v0 = b;
-  } else {
-    *v0 = 0.5 * (b + f);
-    *v1 = (b - f) / (2.0 * frame_dt_);
-  }
-}
-
-void Estimator::bearingVelocity(const Landmark& lm, Vec3* f0, Vec3* f1) const {
-  auto h = lm.host->obs.find(lm.id);
-  const bool forward = h != lm.host->obs.end() && h->second.has_forward;
-  if (lm.bv_valid && lm.bv_forward == forward && lm.bv_frame_dt == frame_dt_) {
-    *f0 = lm.bv_f0;
-    *f1 = lm.bv_f1;
-    return;
-  }
-  f0->setZero();
-  f1->setZero();
-  if (h == lm.host->obs.end()) return;
-  Vec2 v0, v1;
-  imageVelocity(h->second, false, &v0, &v1);
-  // d(unit bearing)/d(pixel) by forward differences of the unprojection (1 ms of motion).
-  const double eps = 1e-3;
-  auto dir = [&](const Vec2& v, Vec3* out) {
-    Vec3 f;
-    if (v.squaredNorm() == 0.0 || !rig_.stereo.camera(0).unproject(h->second.uv_left + eps * v, &f))
-      return;
-    const Vec3 d = (f.normalized() - lm.bearing) / eps;
-    if (d.allFinite()) *out = d;
-  };
-  dir(v0, f0);
-  dir(v1, f1);
-  lm.bv_valid = true;
-  lm.bv_forward = forward;
-  lm.bv_frame_dt = frame_dt_;
-  lm.bv_f0 = *f0;
-  lm.bv_f1 = *f1;
-}
-
-ceres::CostFunction* Estimator::makeVisualCost(Landmark& lm, const VisualTerm& v) const {
-  const auto& st = rig_.stereo;
-  if (cfg_.time_offset_estimate) {
-    Vec3 f0, f1;
-    bearingVelocity(lm, &f0, &f1);
-    const bool right = v.host_right || v.cam == 1;
-    Vec2 z0, z1;
-    imageVelocity(*v.obs, right, &z0, &z1);
-    if (v.host_right)
-      return new StereoReprojectionTdFactor(&st.camera(1), st.T_c1_c0(), lm.bearing, f0,
-                                            v.obs->uv_right, z0, v.obs->cov_right,
-                                            estimatesRightOffset(), f1, z1);
-    return new ReprojectionTdFactor(&st.camera(v.cam), st.T_b_c(0), st.T_b_c(v.cam),
-                                    lm.bearing, f0, right ? v.obs->uv_right : v.obs->uv_left,
-                                    z0, right ? v.obs->cov_right : v.obs->cov_left,
-                                    right && estimatesRightOffset(), f1, z1);
-  }
-  if (v.host_right)
-    return new StereoReprojectionFactor(&st.camera(1), st.T_c1_c0(), lm.bearing,
-                                        v.obs->uv_right, v.obs->cov_right);
-  return new ReprojectionFactor(&st.camera(v.cam), st.T_b_c(0), st.T_b_c(v.cam), lm.bearing,
-                                v.cam == 0 ? v.obs->uv_left : v.obs->uv_right,
-                                v.cam == 0 ? v.obs->cov_left : v.obs->cov_right);
-}
-
-std::vector<double*> Estimator::visualParams(Landmark& lm, const VisualTerm& v) {
-  if (cfg_.time_offset_estimate) {
-    if (v.host_right && estimatesRightOffset()) return {&lm.inv_depth, &td_.x, &dtr_.x};
-    if (v.host_right) return {&lm.inv_depth, &td_.x};
-    if (v.cam == 1 && estimatesRightOffset())
-      return {lm.host->pose.data(), v.target->pose.data(), &lm.inv_depth, &td_.x, &dtr_.x};
-    return {lm.host->pose.data(), v.target->pose.data(), &lm.inv_depth, &td_.x};
-  }
-  if (v.host_right) return {&lm.inv_depth};
-  return {lm.host->pose.data(), v.target->pose.data(), &lm.inv_depth};
-}
-
-void Estimator::forEachResidual(bool with_loss, const ResidualSink& add) {
-  if (prior_) add(prior_->makeCost(), nullptr, prior_->params());
-  for (size_t k = 1; k < window_.size(); ++k) {
-    FrameState* a = window_[k - 1].get();
-    FrameState* b = window_[k].get();
-    add(new ImuFactor(b->imu_from_prev, g_w_), nullptr,
-        {a->pose.data(), a->sb.data(), b->pose.data(), b->sb.data()});
-    add(new BiasRandomWalkFactor(imu_calib_.gyro_random_walk, imu_calib_.accel_random_walk,
-                                 b->imu_from_prev->dt()),
-        nullptr, {a->sb.data(), b->sb.data()});
-    if (cfg_.zupt_enabled && b->is_static)
-      add(new ZeroMotionFactor(cfg_.zupt_sigma_p, cfg_.zupt_sigma_rot, cfg_.zupt_sigma_v),
-          nullptr, {a->pose.data(), b->pose.data(), b->sb.data()});
-  }
-  for (auto& [id, lm] : landmarks_)
-    for (const auto& v : visualTerms(lm))
-      add(makeVisualCost(lm, v), with_loss ? loss_.get() : nullptr, visualParams(lm, v));
-}
-
-void Estimator::buildProblem(ceres::Problem* problem, bool with_loss) {
-  for (auto& f : window_) {
-    problem->AddParameterBlock(f->pose.data(), kPoseSize, pose_manifold_.get());
-    problem->AddParameterBlock(f->sb.data(), kSpeedBiasSize);
-  }
-  if (cfg_.time_offset_estimate) problem->AddParameterBlock(&td_.x, 1);
-  if (estimatesRightOffset()) problem->AddParameterBlock(&dtr_.x, 1);
-  forEachResidual(with_loss, [&](ceres::CostFunction* cost, ceres::LossFunction* loss,
-                                 const std::vector<double*>& params) {
-    problem->AddResidualBlock(cost, loss, params);
-  });
-}
-
-void Estimator::solveWindow() {
-  WindowSolver ws;
-  std::unordered_map<const double*, int> index;
-  for (auto& f : window_) {
-    index[f->pose.data()] = ws.addState(f->pose.data(), kPoseSize, pose_manifold_.get());
-    index[f->sb.data()] = ws.addState(f->sb.data(), kSpeedBiasSize);
-  }
-  if (cfg_.time_offset_estimate) index[&td_.x] = ws.addState(&td_.x, 1);
-  if (estimatesRightOffset()) index[&dtr_.x] = ws.addState(&dtr_.x, 1);
-  std::vector<std::unique_ptr<ceres::CostFunction>> owned;
-  forEachResidual(true, [&](ceres::CostFunction* cost, ceres::LossFunction* loss,
-                            const std::vector<double*>& params) {
-    owned.emplace_back(cost);
-    std::vector<int> ids;
-    for (double* p : params) {
-      auto it = index.find(p);
-      if (it == index.end()) it = index.emplace(p, -1 - ws.addLandmark(p)).first;  // inv depth
-      ids.push_back(it->second);
-    }
-    ws.addResidual(cost, loss, ids);
-  });
-  WindowSolverOptions o;
-  o.max_iterations = cfg_.max_iterations;
-  o.function_tolerance = cfg_.function_tolerance;
-  o.initial_trust_region_radius = cfg_.initial_trust_region_radius;
-  o.max_time_s = cfg_.max_solver_time_s;
-  if (tight_solve_) {
-    o.function_tolerance = 1e-14;
-    o.parameter_tolerance = 1e-14;
-  }
-  const WindowSolverSummary s = ws.solve(o);
-  timers_.add("landmark_elimination", s.linear_solver_ms);
-  stats_.last_iterations = s.iterations;
-  stats_.last_final_cost = s.final_cost;
-}
-
-void Estimator::solve() {
-  ScopedTimer timer(&timers_, "optimization");
-  if (cfg_.solver_engine == "gvio") {
-    solveWindow();
-  } else {
-    solveCeres();
-  }
-  if (cfg_.time_offset_estimate) {
-    const double m = cfg_.time_offset_max_abs_s;
-    td_.x = std::clamp(td_.x, -m, m);
-    dtr_.x = std::clamp(dtr_.x, -m, m);
-  }
-}
-
-void Estimator::solveCeres() {
-  ceres::Problem::Options po;
-  po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-  po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-  ceres::Problem problem(po);
-  buildProblem(&problem, true);
-  auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
-  for (auto& [id, lm] : landmarks_)
-    if (problem.HasParameterBlock(&lm.inv_depth)) ordering->AddElementToGroup(&lm.inv_depth, 0);
-  for (auto& f : window_) {
-    ordering->AddElementToGroup(f->pose.data(), 1);
-    ordering->AddElementToGroup(f->sb.data(), 1);
-  }
-  if (cfg_.time_offset_estimate) ordering->AddElementToGroup(&td_.x, 1);
-  if (estimatesRightOffset()) ordering->AddElementToGroup(&dtr_.x, 1);
-  ceres::Solver::Options opts;
-  opts.minimizer_type = ceres::TRUST_REGION;
-  opts.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
-  opts.linear_solver_type =
-      cfg_.linear_solver == "sparse_schur" ? ceres::SPARSE_SCHUR : ceres::DENSE_SCHUR;
-  opts.linear_solver_ordering = ordering;
-  opts.max_num_iterations = cfg_.max_iterations;
-  opts.function_tolerance = cfg_.function_tolerance;
-  opts.initial_trust_region_radius = cfg_.initial_trust_region_radius;
-  opts.max_solver_time_in_seconds = cfg_.max_solver_time_s;
-  opts.num_threads = cfg_.num_threads;
-  opts.logging_type = ceres::SILENT;
-  opts.dense_linear_algebra_library_type =
-      cfg_.dense_backend == "lapack" ? ceres::LAPACK : ceres::EIGEN;
-  if (tight_solve_) {
-    opts.function_tolerance = 1e-14;
-    opts.gradient_tolerance = 1e-16;
-    opts.parameter_tolerance = 1e-14;
-  }
-  ceres::Solver::Summary summary;
-  ceres::Solve(opts, &problem, &summary);
-  timers_.add("landmark_elimination", summary.linear_solver_time_in_seconds * 1e3);
-  stats_.last_iterations = static_cast<int>(summary.iterations.size());
-  stats_.last_final_cost = summary.final_cost;
-}
-
-void Estimator::reintegrateIfNeeded() {
-  for (size_t k = 1; k < window_.size(); ++k) {
-    const FrameState& a = *window_[k - 1];
-    auto& p = window_[k]->imu_from_prev;
-    const Vec3 bg(a.sb[3], a.sb[4], a.sb[5]);
-    const Vec3 ba(a.sb[6], a.sb[7], a.sb[8]);
-    if ((bg - p->biasG()).norm() > cfg_.reintegrate_bg_threshold ||
-        (ba - p->biasA()).norm() > cfg_.reintegrate_ba_threshold) {
-      auto q = std::make_shared<ImuPreintegrator>(*p);
-      q->reintegrate(bg, ba);
-      p = q;
-      ++stats_.reintegrations;
-    }
-  }
-}
-
-void Estimator::maintainWindow() {
-  const size_t n = window_.size();
-  const size_t recent = static_cast<size_t>(cfg_.num_recent);
-  if (n > recent) {
-    const size_t idx = n - recent - 1;
-    if (!window_[idx]->keyframe && idx > 0) dropFrame(idx);
-  }
-  int old_keyframes = 0;
-  const size_t n2 = window_.size();
-  for (size_t k = 0; k + recent < n2; ++k) old_keyframes += window_[k]->keyframe ? 1 : 0;
-  if (old_keyframes > cfg_.max_keyframes) marginalizeOldest();
-}
-
-void Estimator::dropFrame(size_t index) {
-  FrameState* f = window_[index].get();
-  FrameState* next = window_[index + 1].get();
-  // Concatenate the two IMU intervals (re-integrated at the first one's bias).
-  auto merged = std::make_shared<ImuPreintegrator>(*f->imu_from_prev);
-  merged->append(*next->imu_from_prev);
-  next->imu_from_prev = merged;
-  next->is_static = f->is_static && next->is_static;  // still over both intervals
-  for (auto it = landmarks_.begin(); it != landmarks_.end();) {
-    if (it->second.host == f) {
-      it = landmarks_.erase(it);
-      ++stats_.landmarks_dropped;
-    } else {
-      ++it;
-    }
-  }
-  window_.erase(window_.begin() + static_cast<long>(index));
-  ++stats_.frames_dropped;
-}
-
-// Diagnostic: at a converged optimum, marginalization must not move the remaining states
-// (the prior's gradient replaces exactly the removed factors' gradient). Re-solves before and
-// after; records the largest pose shift in stats_.marg_max_shift.
-void Estimator::checkMarginalization() {
-  const int iters = cfg_.max_iterations;
-  const double time = cfg_.max_solver_time_s;
-  cfg_.max_iterations = 50;
-  cfg_.max_solver_time_s = 10.0;
-  tight_solve_ = true;
-  solve();
-  std::unordered_map<const FrameState*, std::array<double, 7>> before;
-  for (const auto& w : window_) before[w.get()] = w->pose;
-  const long marg_before = stats_.marginalizations;
-  maintainWindow();
-  if (stats_.marginalizations > marg_before) {
-    solve();
-    for (const auto& w : window_)
-      stats_.marg_max_shift = std::max(
-          stats_.marg_max_shift, poseMinus(w->pose.data(), before.at(w.get()).data()).norm());
-  }
-  cfg_.max_iterations = iters;
-  cfg_.max_solver_time_s = time;
-  tight_solve_ = false;
 }
 
 void Estimator::updateStatus(const FrameState& latest) {
@@ -849,8 +309,8 @@ void Estimator::pruneImu() {
   } else if (initialized_ && !window_.empty()) {
     keep_from = window_.back()->t - secToNs(std::max(0.05, cfg_.zupt_window_s + 0.05));
   } else {
-    const TimeNs oldest = init_frames_.empty() ? (imu_.empty() ? 0 : imu_.back().t)
-                                               : init_frames_.front().t;
+    const TimeNs oldest =
+        init_frames_.empty() ? (imu_.empty() ? 0 : imu_.back().t) : init_frames_.front().t;
     keep_from = oldest - secToNs(cfg_.init_standstill_window_s + 0.1);
   }
   auto it = std::lower_bound(imu_.begin(), imu_.end(), keep_from,

@@ -1,8 +1,14 @@
 #pragma once
 // Sliding-window stereo-inertial estimator (paper eq. 11): IMU preintegration factors between
 // consecutive states, covariance-weighted stereo reprojection factors under a Cauchy loss,
-// and a marginalization prior with first-estimate Jacobians. Solved with Ceres'
-// Levenberg-Marquardt and a Schur-complement linear solver (landmarks eliminated first).
+// and a marginalization prior with first-estimate Jacobians. Solved by Levenberg-Marquardt on
+// the manifold with the landmarks Schur-eliminated first: gvio's own WindowSolver by default
+// (backend.solver.engine = gvio), or Ceres (engine = ceres) for comparison.
+//
+// Files: estimator.cpp (frame intake, state access, status), estimator_init.cpp
+// (initialization, zero-velocity test), estimator_window.cpp (keyframe policy, landmark
+// creation, window maintenance), estimator_residuals.cpp (residual assembly and the solve),
+// estimator_marginalization.cpp (marginalization prior).
 //
 // Window: the `num_recent` newest frames plus up to `max_keyframes` older keyframes, every
 // state (T_w_b, v_w, b_g, b_a) chained to the next by an IMU factor. A recent frame that is
@@ -24,9 +30,8 @@
 #include "gvio/backend/backend_config.hpp"
 #include "gvio/backend/preintegration.hpp"
 #include "gvio/core/calibration.hpp"
+#include "gvio/core/measurements.hpp"
 #include "gvio/core/timer.hpp"
-#include "gvio/frontend/observations.hpp"
-#include "gvio/io/dataset.hpp"
 
 namespace ceres {
 class Problem;
@@ -38,6 +43,8 @@ class LossFunction;
 namespace gvio {
 
 struct VisualTerm;
+struct DensePrior;
+struct WindowSolverWorkspace;
 
 struct State {
   TimeNs t = 0;
@@ -58,21 +65,21 @@ struct BackendStats {
   int num_landmarks = 0;
   int num_visual_factors = 0;
   int num_imu_factors = 0;
-  int prior_dim = 0;             // tangent dimension of the marginalization prior
+  int prior_dim = 0;  // tangent dimension of the marginalization prior
   int prior_rank = 0;
   double prior_condition = 0.0;  // largest / smallest eigenvalue of the prior's Hessian
   double prior_max_condition = 0.0;
-  long outliers_dropped = 0;     // observations removed by the chi-square test
-  long landmarks_dropped = 0;    // landmarks removed (behind a camera, bad depth, no support)
+  long outliers_dropped = 0;   // observations removed by the chi-square test
+  long landmarks_dropped = 0;  // landmarks removed (behind a camera, bad depth, no support)
   long marginalizations = 0;
   long frames_dropped = 0;
   long reintegrations = 0;
   int last_iterations = 0;
   double last_final_cost = 0.0;
-  std::string init_method;       // "standstill" | "moving" | "given" | ""
-  TimeNs init_time = 0;          // frame time at which initialization succeeded
-  double init_data_s = 0.0;      // IMU/visual data consumed before initialization (s)
-  double marg_max_shift = 0.0;   // debug_check_marginalization: largest pose shift (tangent)
+  std::string init_method;      // "standstill" | "moving" | "given" | ""
+  TimeNs init_time = 0;         // frame time at which initialization succeeded
+  double init_data_s = 0.0;     // IMU/visual data consumed before initialization (s)
+  double marg_max_shift = 0.0;  // debug_check_marginalization: largest pose shift (tangent)
   // Zero-velocity test (backend.zupt.*): run on every frame, also with zupt.enabled false.
   bool last_static = false;          // the newest frame passed it (zero-motion factor if enabled)
   long static_frames = 0;            // frames that passed it (since the last reset)
@@ -130,6 +137,7 @@ class Estimator {
   struct FrameState;
   struct Landmark;
   struct Prior;
+  struct MargProblem;
 
  private:
   bool tryInitialize(const FrameObservations& obs);
@@ -143,14 +151,22 @@ class Estimator {
   void recordStatic(const FrameState& cur);
   void addObservations(FrameState* f, const FrameObservations& obs);
   void createLandmarks(FrameState* f);
+  // Bounds of one solve: the configured ones (solve()), or tighter for the marginalization
+  // check (converge_fully: tolerances near zero). Passed down, so cfg_ stays as configured.
+  struct SolveLimits {
+    int max_iterations = 8;
+    double max_time_s = 0.3;
+    bool converge_fully = false;
+  };
   void solve();
-  void solveWindow();  // solve() with WindowSolver (backend.solver.engine = gvio)
-  void solveCeres();   // solve() with Ceres (backend.solver.engine = ceres)
+  void solve(const SolveLimits& lim);
+  void solveWindow(const SolveLimits& lim);  // with WindowSolver (backend.solver.engine = gvio)
+  void solveCeres(const SolveLimits& lim);   // with Ceres (backend.solver.engine = ceres)
   // Every residual block of the window (prior, IMU, bias walk, zero motion, visual), handed to
   // `add` with its loss (nullptr unless with_loss, visual only) and parameter blocks; `add`
   // takes ownership of the cost. One list for both solver engines.
-  using ResidualSink = std::function<void(ceres::CostFunction*, ceres::LossFunction*,
-                                          const std::vector<double*>&)>;
+  using ResidualSink =
+      std::function<void(ceres::CostFunction*, ceres::LossFunction*, const std::vector<double*>&)>;
   void forEachResidual(bool with_loss, const ResidualSink& add);
   void buildProblem(ceres::Problem* problem, bool with_loss);
   void rejectOutliers();
@@ -158,7 +174,15 @@ class Estimator {
   void maintainWindow();
   void checkMarginalization();
   void dropFrame(size_t index);
+  // Marginalization of the oldest keyframe (estimator_marginalization.cpp): collect the
+  // variables and factors, linearize them at the first estimates, Schur-complement the
+  // state and its landmarks away, install the prior.
   void marginalizeOldest();
+  void addMargVar(MargProblem* mp, double* ptr, FrameState* frame, bool is_pose, int ambient) const;
+  std::vector<int64_t> collectMargProblem(MargProblem* mp);
+  void linearizeMargFactor(const MargProblem& mp, size_t factor, std::vector<Eigen::MatrixXd>* Jt,
+                           Eigen::VectorXd* r0) const;
+  void installPrior(MargProblem* mp, const DensePrior& dp);
   void updateStatus(const FrameState& latest);
   void updateStats();
   void pruneImu();
@@ -179,6 +203,7 @@ class Estimator {
   Vec3 g_w_;
   std::unique_ptr<ceres::Manifold> pose_manifold_;
   std::unique_ptr<ceres::LossFunction> loss_;
+  std::unique_ptr<WindowSolverWorkspace> solver_ws_;  // WindowSolver's scratch, reused
 
   std::vector<ImuSample> imu_;
   std::deque<FrameObservations> init_frames_;
@@ -187,7 +212,6 @@ class Estimator {
   bool initialized_ = false;
   EstimatorStatus status_ = EstimatorStatus::kUninitialized;
   int lost_count_ = 0;
-  bool tight_solve_ = false;  // converge fully (debug_check_marginalization)
   TimeNs first_data_t_ = -1;
 
   std::deque<std::unique_ptr<FrameState>> window_;
@@ -204,6 +228,9 @@ class Estimator {
   ScalarState td_, dtr_;
   double frame_dt_ = 0.05;  // smoothed interval between frames (s), for imageVelocity()
   ScalarState* scalarState(const double* p) {
+    return p == &td_.x ? &td_ : p == &dtr_.x ? &dtr_ : nullptr;
+  }
+  const ScalarState* scalarState(const double* p) const {
     return p == &td_.x ? &td_ : p == &dtr_.x ? &dtr_ : nullptr;
   }
   bool estimatesRightOffset() const {

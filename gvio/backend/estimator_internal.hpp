@@ -1,11 +1,11 @@
 #pragma once
-// Internal data of Estimator (shared by estimator.cpp and estimator_marginalization.cpp).
+// Internal data of Estimator (shared by its estimator*.cpp files).
+#include <ceres/cost_function.h>
+
 #include <array>
 #include <memory>
 #include <unordered_map>
 #include <vector>
-
-#include <ceres/cost_function.h>
 
 #include "gvio/backend/estimator.hpp"
 #include "gvio/backend/factors.hpp"
@@ -19,8 +19,8 @@ struct Estimator::FrameState {
   // Zero-velocity test passed: the platform stood still from the previous state to this one
   // (a zero-motion factor joins them when backend.zupt.enabled).
   bool is_static = false;
-  std::array<double, 7> pose{};  // t_w_b, q_w_b (x y z w)
-  std::array<double, 9> sb{};    // v_w, b_g, b_a
+  std::array<double, 7> pose{};                     // t_w_b, q_w_b (x y z w)
+  std::array<double, 9> sb{};                       // v_w, b_g, b_a
   std::shared_ptr<ImuPreintegrator> imu_from_prev;  // null for the oldest state
   std::unordered_map<int64_t, FeatureObservation> obs;
   // First-estimate linearization points, set when a block first enters the prior.

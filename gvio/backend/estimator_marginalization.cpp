@@ -10,6 +10,7 @@
 #include "gvio/backend/estimator_internal.hpp"
 #include "gvio/backend/manifold.hpp"
 #include "gvio/backend/marginalization.hpp"
+#include "gvio/backend/window_solver.hpp"
 
 namespace gvio {
 namespace {
@@ -19,8 +20,8 @@ struct MargVar {
   double* ptr = nullptr;
   int ambient = 0;
   int tangent = 0;
-  int offset = 0;               // tangent offset in H
-  std::vector<double> x0;       // linearization point
+  int offset = 0;          // tangent offset in H
+  std::vector<double> x0;  // linearization point
   Estimator::FrameState* frame = nullptr;
   bool is_pose = false;
 };
@@ -31,7 +32,23 @@ struct MargFactor {
   bool robust = false;
 };
 
+using RowMatX = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
 }  // namespace
+
+// The system being marginalized: the variables to remove first (the oldest state and the
+// landmarks it hosts: vars[0, num_marg)), then its blanket, and the factors joining them.
+struct Estimator::MargProblem {
+  std::vector<MargVar> vars;
+  std::map<double*, size_t> index;
+  std::vector<MargFactor> factors;
+  size_t num_marg = 0;
+  int dim = 0, marg_dim = 0;  // tangent dimensions: all, removed
+  const MargVar& var(double* p) const { return vars[index.at(p)]; }
+  void addFactor(ceres::CostFunction* c, std::vector<double*> p, bool robust) {
+    factors.push_back({std::unique_ptr<ceres::CostFunction>(c), std::move(p), robust});
+  }
+};
 
 void Estimator::rejectOutliers() {
   std::vector<int64_t> bad_landmarks;
@@ -83,75 +100,68 @@ void Estimator::rejectOutliers() {
   }
 }
 
-void Estimator::marginalizeOldest() {
-  ScopedTimer timer(&timers_, "marginalization");
+void Estimator::addMargVar(MargProblem* mp, double* ptr, FrameState* frame, bool is_pose,
+                           int ambient) const {
+  if (mp->index.count(ptr)) return;
+  MargVar v;
+  v.ptr = ptr;
+  v.ambient = ambient;
+  v.tangent = is_pose ? kPoseDof : ambient;
+  v.frame = frame;
+  v.is_pose = is_pose;
+  // First-estimate Jacobians: a block already in the prior keeps its linearization point.
+  if (!cfg_.marg_fej) {
+    v.x0.assign(ptr, ptr + ambient);
+  } else if (const ScalarState* st = scalarState(ptr); st && st->has_fej) {
+    v.x0 = {st->fej};
+  } else if (frame && is_pose && frame->has_fej_pose)
+    v.x0.assign(frame->fej_pose.begin(), frame->fej_pose.end());
+  else if (frame && !is_pose && frame->has_fej_sb)
+    v.x0.assign(frame->fej_sb.begin(), frame->fej_sb.end());
+  else
+    v.x0.assign(ptr, ptr + ambient);
+  mp->index[ptr] = mp->vars.size();
+  mp->vars.push_back(std::move(v));
+}
+
+std::vector<int64_t> Estimator::collectMargProblem(MargProblem* mp) {
   FrameState* m = window_[0].get();
   FrameState* n1 = window_[1].get();
-
-  std::vector<MargVar> vars;
-  std::map<double*, size_t> index;
-  auto addVar = [&](double* ptr, FrameState* frame, bool is_pose, int ambient) {
-    if (index.count(ptr)) return;
-    MargVar v;
-    v.ptr = ptr;
-    v.ambient = ambient;
-    v.tangent = is_pose ? kPoseDof : ambient;
-    v.frame = frame;
-    v.is_pose = is_pose;
-    // First-estimate Jacobians: a block already in the prior keeps its linearization point.
-    if (!cfg_.marg_fej) {
-      v.x0.assign(ptr, ptr + ambient);
-    } else if (const ScalarState* st = scalarState(ptr); st && st->has_fej) {
-      v.x0 = {st->fej};
-    } else if (frame && is_pose && frame->has_fej_pose)
-      v.x0.assign(frame->fej_pose.begin(), frame->fej_pose.end());
-    else if (frame && !is_pose && frame->has_fej_sb)
-      v.x0.assign(frame->fej_sb.begin(), frame->fej_sb.end());
-    else
-      v.x0.assign(ptr, ptr + ambient);
-    index[ptr] = vars.size();
-    vars.push_back(std::move(v));
-  };
-
   // Variables to remove first: the oldest state and the landmarks it hosts.
-  addVar(m->pose.data(), m, true, kPoseSize);
-  addVar(m->sb.data(), m, false, kSpeedBiasSize);
+  addMargVar(mp, m->pose.data(), m, true, kPoseSize);
+  addMargVar(mp, m->sb.data(), m, false, kSpeedBiasSize);
   std::vector<int64_t> hosted;
   for (auto& [id, lm] : landmarks_)
     if (lm.host == m) {
       hosted.push_back(id);
-      addVar(&lm.inv_depth, nullptr, false, 1);
+      addMargVar(mp, &lm.inv_depth, nullptr, false, 1);
     }
-  const size_t num_marg_vars = vars.size();
+  mp->num_marg = mp->vars.size();
 
-  std::vector<MargFactor> factors;
-  auto addFactor = [&](ceres::CostFunction* c, std::vector<double*> p, bool robust) {
-    factors.push_back({std::unique_ptr<ceres::CostFunction>(c), std::move(p), robust});
-  };
-  addFactor(new ImuFactor(n1->imu_from_prev, g_w_),
-            {m->pose.data(), m->sb.data(), n1->pose.data(), n1->sb.data()}, false);
-  addFactor(new BiasRandomWalkFactor(imu_calib_.gyro_random_walk, imu_calib_.accel_random_walk,
-                                     n1->imu_from_prev->dt()),
-            {m->sb.data(), n1->sb.data()}, false);
+  mp->addFactor(new ImuFactor(n1->imu_from_prev, g_w_),
+                {m->pose.data(), m->sb.data(), n1->pose.data(), n1->sb.data()}, false);
+  mp->addFactor(new BiasRandomWalkFactor(imu_calib_.gyro_random_walk, imu_calib_.accel_random_walk,
+                                         n1->imu_from_prev->dt()),
+                {m->sb.data(), n1->sb.data()}, false);
   if (cfg_.zupt_enabled && n1->is_static)
-    addFactor(new ZeroMotionFactor(cfg_.zupt_sigma_p, cfg_.zupt_sigma_rot, cfg_.zupt_sigma_v),
-              {m->pose.data(), n1->pose.data(), n1->sb.data()}, false);
+    mp->addFactor(new ZeroMotionFactor(cfg_.zupt_sigma_p, cfg_.zupt_sigma_rot, cfg_.zupt_sigma_v),
+                  {m->pose.data(), n1->pose.data(), n1->sb.data()}, false);
   // Visual factors of the hosted landmarks; only keyframe targets enter the prior (recent
   // non-keyframes will be dropped, and the prior must not reference them).
   for (int64_t id : hosted) {
     Landmark& lm = landmarks_.at(id);
     for (const auto& v : visualTerms(lm)) {
       if (!v.host_right && !v.target->keyframe) continue;
-      addFactor(makeVisualCost(lm, v), visualParams(lm, v), true);
+      mp->addFactor(makeVisualCost(lm, v), visualParams(lm, v), true);
     }
   }
-  if (prior_) addFactor(prior_->makeCost(), prior_->params(), false);
+  if (prior_) mp->addFactor(prior_->makeCost(), prior_->params(), false);
   // Blanket variables, in order of appearance.
-  for (const auto& f : factors)
+  for (const auto& f : mp->factors)
     for (double* p : f.params) {
-      if (index.count(p)) continue;
+      if (mp->index.count(p)) continue;
       if (scalarState(p)) {
-        addVar(p, nullptr, false, 1);
+        addMargVar(mp, p, nullptr, false, 1);
         continue;
       }
       FrameState* owner = nullptr;
@@ -160,77 +170,71 @@ void Estimator::marginalizeOldest() {
         if (p == w->pose.data()) owner = w.get(), is_pose = true;
         if (p == w->sb.data()) owner = w.get();
       }
-      addVar(p, owner, is_pose, is_pose ? kPoseSize : kSpeedBiasSize);
+      addMargVar(mp, p, owner, is_pose, is_pose ? kPoseSize : kSpeedBiasSize);
     }
-  int dim = 0, marg_dim = 0;
-  for (size_t i = 0; i < vars.size(); ++i) {
-    vars[i].offset = dim;
-    dim += vars[i].tangent;
-    if (i < num_marg_vars) marg_dim = dim;
+  for (size_t i = 0; i < mp->vars.size(); ++i) {
+    mp->vars[i].offset = mp->dim;
+    mp->dim += mp->vars[i].tangent;
+    if (i < mp->num_marg) mp->marg_dim = mp->dim;
   }
+  return hosted;
+}
 
-  // Gauss-Newton system: Jacobians at x0 (FEJ), residuals at the current estimate moved to
-  // x0 to first order: r0 = r(x) - J (x (-) x0).
-  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(dim, dim);
-  Eigen::VectorXd b = Eigen::VectorXd::Zero(dim);
-  for (const auto& f : factors) {
-    const int nr = f.cost->num_residuals();
-    const size_t nb = f.params.size();
-    std::vector<double*> lin(nb);
-    std::vector<std::vector<double>> lin_store(nb);
-    for (size_t k = 0; k < nb; ++k) {
-      lin_store[k] = vars[index.at(f.params[k])].x0;
-      lin[k] = lin_store[k].data();
-    }
-    std::vector<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> Jamb(nb);
-    std::vector<double*> jac(nb);
-    for (size_t k = 0; k < nb; ++k) {
-      Jamb[k].resize(nr, vars[index.at(f.params[k])].ambient);
-      jac[k] = Jamb[k].data();
-    }
-    Eigen::VectorXd r_lin(nr), r_cur(nr);
-    f.cost->Evaluate(lin.data(), r_lin.data(), jac.data());
-    f.cost->Evaluate(f.params.data(), r_cur.data(), nullptr);
-    std::vector<Eigen::MatrixXd> Jt(nb);
-    Eigen::VectorXd r0 = r_cur;
-    for (size_t k = 0; k < nb; ++k) {
-      const MargVar& v = vars[index.at(f.params[k])];
-      Eigen::VectorXd dx;
-      if (v.is_pose) {
-        Eigen::Matrix<double, 7, 6, Eigen::RowMajor> P;
-        pose_manifold_->PlusJacobian(v.x0.data(), P.data());
-        Jt[k] = Jamb[k] * P;
-        dx = poseMinus(v.ptr, v.x0.data());
-      } else {
-        Jt[k] = Jamb[k];
-        dx = Eigen::Map<const Eigen::VectorXd>(v.ptr, v.ambient) -
-             Eigen::Map<const Eigen::VectorXd>(v.x0.data(), v.ambient);
-      }
-      r0 -= Jt[k] * dx;
-    }
-    if (f.robust) {
-      double rho[3];
-      loss_->Evaluate(r_cur.squaredNorm(), rho);
-      const double w = std::sqrt(std::max(rho[1], 0.0));
-      for (auto& J : Jt) J *= w;
-      r0 *= w;
-    }
-    // Accumulate block by block (a factor touches few blocks of the dense system).
-    for (size_t a = 0; a < nb; ++a) {
-      const MargVar& va = vars[index.at(f.params[a])];
-      b.segment(va.offset, va.tangent).noalias() += Jt[a].transpose() * r0;
-      for (size_t c = 0; c < nb; ++c) {
-        const MargVar& vc = vars[index.at(f.params[c])];
-        H.block(va.offset, vc.offset, va.tangent, vc.tangent).noalias() +=
-            Jt[a].transpose() * Jt[c];
-      }
-    }
+// One factor of the Gauss-Newton system: tangent Jacobians Jt at x0 (FEJ), residual at the
+// current estimate moved to x0 to first order: r0 = r(x) - J (x (-) x0); robust factors
+// weighted by the loss at the current residual.
+void Estimator::linearizeMargFactor(const MargProblem& mp, size_t factor,
+                                    std::vector<Eigen::MatrixXd>* Jt, Eigen::VectorXd* r0) const {
+  const MargFactor& f = mp.factors[factor];
+  const int nr = f.cost->num_residuals();
+  const size_t nb = f.params.size();
+  std::vector<double*> lin(nb);
+  std::vector<std::vector<double>> lin_store(nb);
+  for (size_t k = 0; k < nb; ++k) {
+    lin_store[k] = mp.var(f.params[k]).x0;
+    lin[k] = lin_store[k].data();
   }
-  // The hosted landmarks first, exactly: each visual factor has one landmark, so their block
-  // of H is diagonal and their Schur complement costs one outer product per landmark. Then the
-  // 15-dim state by marginalizeDense (eigen decompositions of 15 and blanket dims only).
-  const int ns = kPoseDof + kSpeedBiasSize;  // vars 0, 1: the state; then the landmarks
-  const int nl = marg_dim - ns;
+  std::vector<RowMatX> Jamb(nb);
+  std::vector<double*> jac(nb);
+  for (size_t k = 0; k < nb; ++k) {
+    Jamb[k].resize(nr, mp.var(f.params[k]).ambient);
+    jac[k] = Jamb[k].data();
+  }
+  Eigen::VectorXd r_lin(nr), r_cur(nr);
+  f.cost->Evaluate(lin.data(), r_lin.data(), jac.data());
+  f.cost->Evaluate(f.params.data(), r_cur.data(), nullptr);
+  Jt->assign(nb, Eigen::MatrixXd());
+  *r0 = r_cur;
+  for (size_t k = 0; k < nb; ++k) {
+    const MargVar& v = mp.var(f.params[k]);
+    Eigen::VectorXd dx;
+    if (v.is_pose) {
+      Eigen::Matrix<double, 7, 6, Eigen::RowMajor> P;
+      pose_manifold_->PlusJacobian(v.x0.data(), P.data());
+      (*Jt)[k] = Jamb[k] * P;
+      dx = poseMinus(v.ptr, v.x0.data());
+    } else {
+      (*Jt)[k] = Jamb[k];
+      dx = Eigen::Map<const Eigen::VectorXd>(v.ptr, v.ambient) -
+           Eigen::Map<const Eigen::VectorXd>(v.x0.data(), v.ambient);
+    }
+    *r0 -= (*Jt)[k] * dx;
+  }
+  if (f.robust) {
+    const double w = robustWeight(*loss_, r_cur.squaredNorm());
+    for (auto& J : *Jt) J *= w;
+    *r0 *= w;
+  }
+}
+
+namespace {
+
+// The hosted landmarks first, exactly: each visual factor has one landmark, so their block of
+// H is diagonal and their Schur complement costs one outer product per landmark. Then the
+// ns-dim state by marginalizeDense (eigen decompositions of the state and blanket dims only).
+DensePrior marginalizeStateAndLandmarks(const Eigen::MatrixXd& H, const Eigen::VectorXd& b, int ns,
+                                        int nl, double eigen_threshold) {
+  const int dim = static_cast<int>(H.rows());
   const int nk = dim - nl;
   auto keep = [&](int i) { return i < ns ? i : i + nl; };  // index in H of kept row i
   Eigen::VectorXd dinv(nl);
@@ -250,11 +254,15 @@ void Estimator::marginalizeOldest() {
   const Eigen::MatrixXd HklD = Hkl * dinv.asDiagonal();
   Hk.noalias() -= HklD * Hkl.transpose();
   bk.noalias() -= HklD * b.segment(ns, nl);
-  const DensePrior dp = marginalizeDense(Hk, bk, ns, cfg_.marg_eigen_threshold);
+  return marginalizeDense(Hk, bk, ns, eigen_threshold);
+}
 
+}  // namespace
+
+void Estimator::installPrior(MargProblem* mp, const DensePrior& dp) {
   auto prior = std::make_unique<Prior>();
-  for (size_t i = num_marg_vars; i < vars.size(); ++i) {
-    MargVar& v = vars[i];
+  for (size_t i = mp->num_marg; i < mp->vars.size(); ++i) {
+    MargVar& v = mp->vars[i];
     prior->x_bar.push_back(v.x0);
     if (ScalarState* st = scalarState(v.ptr)) {
       prior->blocks.push_back({nullptr, false, v.ptr});
@@ -279,7 +287,34 @@ void Estimator::marginalizeOldest() {
   stats_.prior_condition = dp.condition;
   stats_.prior_max_condition = std::max(stats_.prior_max_condition, dp.condition);
   ++stats_.marginalizations;
+}
 
+void Estimator::marginalizeOldest() {
+  ScopedTimer timer(&timers_, "marginalization");
+  MargProblem mp;
+  const std::vector<int64_t> hosted = collectMargProblem(&mp);
+  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(mp.dim, mp.dim);
+  Eigen::VectorXd b = Eigen::VectorXd::Zero(mp.dim);
+  std::vector<Eigen::MatrixXd> Jt;
+  Eigen::VectorXd r0;
+  for (size_t k = 0; k < mp.factors.size(); ++k) {
+    const MargFactor& f = mp.factors[k];
+    linearizeMargFactor(mp, k, &Jt, &r0);
+    // Accumulate block by block (a factor touches few blocks of the dense system).
+    const size_t nb = f.params.size();
+    for (size_t a = 0; a < nb; ++a) {
+      const MargVar& va = mp.var(f.params[a]);
+      b.segment(va.offset, va.tangent).noalias() += Jt[a].transpose() * r0;
+      for (size_t c = 0; c < nb; ++c) {
+        const MargVar& vc = mp.var(f.params[c]);
+        H.block(va.offset, vc.offset, va.tangent, vc.tangent).noalias() +=
+            Jt[a].transpose() * Jt[c];
+      }
+    }
+  }
+  const int ns = kPoseDof + kSpeedBiasSize;  // vars 0, 1: the state; then the landmarks
+  installPrior(&mp,
+               marginalizeStateAndLandmarks(H, b, ns, mp.marg_dim - ns, cfg_.marg_eigen_threshold));
   for (int64_t id : hosted) landmarks_.erase(id);
   // Observations of other landmarks by the removed frame are dropped with it.
   window_.pop_front();
@@ -314,7 +349,8 @@ bool Estimator::latestPoseCovariance(Eigen::Matrix<double, 6, 6>* cov) {
   Eigen::SparseMatrix<double, Eigen::RowMajor> J(crs.num_rows, crs.num_cols);
   std::vector<Eigen::Triplet<double>> trip;
   for (int r = 0; r < crs.num_rows; ++r)
-    for (int k = crs.rows[r]; k < crs.rows[r + 1]; ++k) trip.emplace_back(r, crs.cols[k], crs.values[k]);
+    for (int k = crs.rows[r]; k < crs.rows[r + 1]; ++k)
+      trip.emplace_back(r, crs.cols[k], crs.values[k]);
   J.setFromTriplets(trip.begin(), trip.end());
   const Eigen::MatrixXd H = Eigen::MatrixXd(J.transpose() * J);
   const int ns = crs.num_cols - nl;

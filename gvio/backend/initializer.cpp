@@ -9,6 +9,8 @@
 
 #include "gvio/backend/factors.hpp"
 #include "gvio/backend/manifold.hpp"
+#include "gvio/core/triangulation.hpp"
+#include "gvio/core/umeyama.hpp"
 
 namespace gvio {
 
@@ -58,8 +60,7 @@ double medianOf(std::vector<double>* d) {
 }  // namespace
 
 double medianImageMotionPx(const std::unordered_map<int64_t, FeatureObservation>& a,
-                           const std::unordered_map<int64_t, FeatureObservation>& b,
-                           int* shared) {
+                           const std::unordered_map<int64_t, FeatureObservation>& b, int* shared) {
   std::vector<double> d;
   d.reserve(b.size());
   for (const auto& [id, o] : b) {
@@ -70,8 +71,7 @@ double medianImageMotionPx(const std::unordered_map<int64_t, FeatureObservation>
   return medianOf(&d);
 }
 
-double medianImageMotionPx(const FrameObservations& a, const FrameObservations& b,
-                           int* shared) {
+double medianImageMotionPx(const FrameObservations& a, const FrameObservations& b, int* shared) {
   std::unordered_map<int64_t, Vec2> uv0;
   for (const auto& o : a.features) uv0[o.id] = o.uv_left;
   std::vector<double> d;
@@ -83,46 +83,27 @@ double medianImageMotionPx(const FrameObservations& a, const FrameObservations& 
   return medianOf(&d);
 }
 
-bool triangulateStereo(const StereoCalibration& stereo, const FeatureObservation& obs,
-                       Vec3* bearing_c0, double* depth, double max_err_px) {
+bool triangulateObservation(const StereoCalibration& stereo, const FeatureObservation& obs,
+                            Vec3* bearing_c0, double* depth, double max_err_px) {
   if (!obs.has_right) return false;
   Vec3 f0, f1;
   if (!stereo.camera(0).unproject(obs.uv_left, &f0)) return false;
   if (!stereo.camera(1).unproject(obs.uv_right, &f1)) return false;
-  const SE3 T_c0_c1 = stereo.T_c1_c0().inverse();
-  const Vec3 d1 = T_c0_c1.so3() * f1;
-  // Closest points of the two rays: s0 f0 ~= o + s1 d1.
-  Eigen::Matrix<double, 3, 2> A;
-  A.col(0) = f0;
-  A.col(1) = -d1;
-  const Eigen::Vector2d s = A.colPivHouseholderQr().solve(T_c0_c1.translation());
-  if (!(s[0] > 0.0) || !(s[1] > 0.0)) return false;
+  double s0 = 0.0, s1 = 0.0;
+  if (!closestRayPoints(stereo.T_c1_c0().inverse(), f0, f1, &s0, &s1)) return false;
+  if (!(s0 > 0.0) || !(s1 > 0.0)) return false;
   Vec2 uv;
-  if (!stereo.camera(1).project(stereo.T_c1_c0() * (s[0] * f0), &uv)) return false;
+  if (!stereo.camera(1).project(stereo.T_c1_c0() * (s0 * f0), &uv)) return false;
   if ((uv - obs.uv_right).norm() > max_err_px) return false;
   *bearing_c0 = f0;
-  *depth = s[0];
+  *depth = s0;
   return true;
 }
 
 SE3 alignPoints(const std::vector<Vec3>& a, const std::vector<Vec3>& b,
                 const std::vector<double>& w) {
-  double sw = 0.0;
-  Vec3 ma = Vec3::Zero(), mb = Vec3::Zero();
-  for (size_t i = 0; i < a.size(); ++i) {
-    ma += w[i] * a[i];
-    mb += w[i] * b[i];
-    sw += w[i];
-  }
-  ma /= sw;
-  mb /= sw;
-  Mat3 C = Mat3::Zero();
-  for (size_t i = 0; i < a.size(); ++i) C += w[i] * (a[i] - ma) * (b[i] - mb).transpose();
-  Eigen::JacobiSVD<Mat3> svd(C, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  Mat3 D = Mat3::Identity();
-  if ((svd.matrixU() * svd.matrixV().transpose()).determinant() < 0) D(2, 2) = -1.0;
-  const Mat3 R = svd.matrixU() * D * svd.matrixV().transpose();
-  return SE3(R, ma - R * mb);
+  const Sim3Transform T = umeyamaAlignment(b, a, w, false);
+  return SE3(T.R, T.t);
 }
 
 namespace {
@@ -137,7 +118,7 @@ std::map<int64_t, StereoPoint> triangulateFrame(const StereoCalibration& stereo,
   std::map<int64_t, StereoPoint> out;
   for (const auto& o : f.features) {
     StereoPoint p;
-    if (triangulateStereo(stereo, o, &p.bearing, &p.depth, max_err)) out[o.id] = p;
+    if (triangulateObservation(stereo, o, &p.bearing, &p.depth, max_err)) out[o.id] = p;
   }
   return out;
 }
@@ -208,9 +189,9 @@ bool estimateStereoPoses(const StereoCalibration& stereo,
     double* rho = &h.second;
     for (const auto& o : frames[host].features) {
       if (o.id != id) continue;
-      problem.AddResidualBlock(new StereoReprojectionFactor(&stereo.camera(1), stereo.T_c1_c0(),
-                                                            f, o.uv_right, cov),
-                               &loss, rho);
+      problem.AddResidualBlock(
+          new StereoReprojectionFactor(&stereo.camera(1), stereo.T_c1_c0(), f, o.uv_right, cov),
+          &loss, rho);
     }
     for (size_t k = host + 1; k < n; ++k) {
       for (const auto& o : frames[k].features) {
@@ -262,8 +243,7 @@ Vec3 solveGyroBias(const std::vector<SE3>& T_b0_bk, std::vector<ImuPreintegrator
 }
 
 AlignmentResult alignVisualInertial(const std::vector<SE3>& T_b0_bk,
-                                    const std::vector<ImuPreintegrator>& preints,
-                                    double gravity) {
+                                    const std::vector<ImuPreintegrator>& preints, double gravity) {
   AlignmentResult res;
   const int n = static_cast<int>(T_b0_bk.size());
   if (n < 3 || static_cast<int>(preints.size()) != n - 1) return res;

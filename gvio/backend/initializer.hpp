@@ -12,7 +12,7 @@
 
 #include "gvio/backend/preintegration.hpp"
 #include "gvio/core/calibration.hpp"
-#include "gvio/frontend/observations.hpp"
+#include "gvio/core/measurements.hpp"
 
 namespace gvio {
 
@@ -40,11 +40,12 @@ double medianImageMotionPx(const std::unordered_map<int64_t, FeatureObservation>
                            const std::unordered_map<int64_t, FeatureObservation>& b,
                            int* shared = nullptr);
 
-// Stereo triangulation of one observation in its frame's left camera: unit bearing and the
-// depth along it (distance from the camera center). False when either pixel cannot be
-// unprojected, the rays diverge, or the right reprojection error exceeds max_err_px.
-bool triangulateStereo(const StereoCalibration& stereo, const FeatureObservation& obs,
-                       Vec3* bearing_c0, double* depth, double max_err_px);
+// Stereo triangulation of one observation in its frame's left camera (closestRayPoints of
+// gvio/core/triangulation.hpp): unit bearing and the depth along it (distance from the camera
+// center). False when either pixel cannot be unprojected, the rays are parallel or diverge,
+// or the right reprojection error exceeds max_err_px.
+bool triangulateObservation(const StereoCalibration& stereo, const FeatureObservation& obs,
+                            Vec3* bearing_c0, double* depth, double max_err_px);
 
 // Closed-form rigid alignment (Horn/Umeyama, no scale): T with a_i ~= T * b_i, weighted.
 SE3 alignPoints(const std::vector<Vec3>& a, const std::vector<Vec3>& b,

@@ -13,8 +13,8 @@
 
 #include "gvio/core/calibration.hpp"
 #include "gvio/core/lie.hpp"
+#include "gvio/core/measurements.hpp"
 #include "gvio/core/time.hpp"
-#include "gvio/io/dataset.hpp"
 
 namespace gvio {
 

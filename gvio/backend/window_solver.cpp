@@ -1,7 +1,6 @@
 #include "gvio/backend/window_solver.hpp"
 
 #include <Eigen/Cholesky>
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -64,6 +63,15 @@ void WindowSolver::addResidual(const ceres::CostFunction* cost, const ceres::Los
   residuals_.push_back(std::move(r));
 }
 
+double robustWeight(const ceres::LossFunction& loss, double sq_norm, double* rho0) {
+  double rho[3];
+  loss.Evaluate(sq_norm, rho);
+  // A loss with rho'' > 0 would need Ceres' second-order correction.
+  if (rho[2] > 0.0) throw std::invalid_argument("robustWeight: loss with rho'' > 0");
+  if (rho0) *rho0 = rho[0];
+  return std::sqrt(std::max(rho[1], 0.0));
+}
+
 double WindowSolver::linearize() {
   // Tangent lift of every state block at the current point: P (ambient x tangent).
   std::vector<RowMat> lift(states_.size());
@@ -109,13 +117,9 @@ double WindowSolver::linearize() {
     double scale = 1.0;
     const double sq = rv.squaredNorm();
     if (r.loss) {
-      double rho[3];
-      r.loss->Evaluate(sq, rho);
-      cost += 0.5 * rho[0];
-      // Ceres' Corrector with rho'' <= 0 (Cauchy, Huber): scale residual and Jacobian by
-      // sqrt(rho'). A loss with rho'' > 0 would need the second-order correction.
-      if (rho[2] > 0.0) throw std::invalid_argument("WindowSolver: loss with rho'' > 0");
-      scale = std::sqrt(std::max(rho[1], 0.0));
+      double rho0 = 0.0;
+      scale = robustWeight(*r.loss, sq, &rho0);
+      cost += 0.5 * rho0;
       rv *= scale;
     } else {
       cost += 0.5 * sq;
@@ -226,8 +230,7 @@ void WindowSolver::buildNormalEquations(Eigen::MatrixXd* H, Eigen::VectorXd* g) 
           H->block(sa.offset, sb.offset, sa.tangent, sb.tangent).noalias() +=
               Ja.transpose().lazyProduct(Jb);
         else  // tall blocks (the marginalization prior): the GEMM kernel wins
-          H->block(sa.offset, sb.offset, sa.tangent, sb.tangent).noalias() +=
-              Ja.transpose() * Jb;
+          H->block(sa.offset, sb.offset, sa.tangent, sb.tangent).noalias() += Ja.transpose() * Jb;
       }
     }
     if (r.landmark >= 0) {
@@ -251,18 +254,118 @@ void WindowSolver::buildNormalEquations(Eigen::MatrixXd* H, Eigen::VectorXd* g) 
   }
 }
 
-WindowSolverSummary WindowSolver::solve(const WindowSolverOptions& opt) {
-  const auto t_start = std::chrono::steady_clock::now();
-  WindowSolverSummary sum;
+// LM damping diag(H) / radius, landmark elimination and Cholesky (in place in Hd), then
+// back-substitution of the landmarks. False when the damped system is not positive definite
+// or the step is not finite.
+bool WindowSolver::dampedStep(const Eigen::MatrixXd& H, const Eigen::VectorXd& g, double radius,
+                              Eigen::MatrixXd* Hd_out, Eigen::VectorXd* dx,
+                              std::vector<double>* dl) const {
   const int n = dim_;
   const size_t nl = landmarks_.size();
-  // The n x n matrices are reused across solves (one window solve per frame): allocating
-  // them afresh costs page faults on every solve.
-  static thread_local Eigen::MatrixXd H, Hd;
-  H.resize(n, n);
-  Hd.resize(n, n);
-  Eigen::VectorXd g(n), dx(n);
-  std::vector<double> dl(nl);
+  Eigen::MatrixXd& Hd = *Hd_out;
+  Hd = H;
+  for (int i = 0; i < n; ++i) Hd(i, i) += lmDiagonal(H(i, i)) / radius;
+  Eigen::VectorXd gs = g;
+  std::vector<double> hd(nl);
+  for (size_t l = 0; l < nl; ++l) {
+    hd[l] = hll_[l] + lmDiagonal(hll_[l]) / radius;
+    const double inv = 1.0 / hd[l];
+    for (const Coupling& a : couple_[l]) {
+      const State& sa = states_[a.state];
+      gs.segment(sa.offset, sa.tangent).noalias() -= a.w * (gl_[l] * inv);
+      for (const Coupling& b : couple_[l]) {
+        const State& sb = states_[b.state];
+        if (sa.offset < sb.offset) continue;
+        if (sa.tangent == 6 && sb.tangent == 6)
+          Hd.block<6, 6>(sa.offset, sb.offset).noalias() -=
+              (inv * a.w.head<6>()) * b.w.head<6>().transpose();
+        else
+          Hd.block(sa.offset, sb.offset, sa.tangent, sb.tangent).noalias() -=
+              (inv * a.w).lazyProduct(b.w.transpose());
+      }
+    }
+  }
+  Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> llt(Hd);
+  if (llt.info() != Eigen::Success) return false;
+  *dx = -llt.solve(gs);
+  if (!dx->allFinite()) return false;
+  for (size_t l = 0; l < nl; ++l) {
+    double s = gl_[l];
+    for (const Coupling& a : couple_[l])
+      s += a.w.dot(dx->segment(states_[a.state].offset, states_[a.state].tangent));
+    (*dl)[l] = -s / hd[l];
+  }
+  return true;
+}
+
+// The linear model's cost decrease for the step: 1/2 |r + J d|^2 -> -(r.Jd + 1/2 |Jd|^2).
+double WindowSolver::modelDecrease(const Eigen::VectorXd& dx, const std::vector<double>& dl) const {
+  double model_decrease = 0.0;
+  Eigen::VectorXd jd_buf;
+  for (const Residual& r : residuals_) {
+    const int m = r.cost->num_residuals();
+    Eigen::Map<const Eigen::VectorXd> rv(&res_[r.res_offset], m);
+    if (jd_buf.size() < m) jd_buf.resize(m);
+    auto jd = jd_buf.head(m);
+    jd.setZero();
+    const double* jp = &jac_[r.jac_offset];
+    for (int p : r.params) {
+      if (p >= 0) {
+        const State& s = states_[p];
+        jd.noalias() +=
+            Eigen::Map<const RowMat>(jp, m, s.tangent).lazyProduct(dx.segment(s.offset, s.tangent));
+        jp += static_cast<size_t>(m) * s.tangent;
+      } else {
+        jd += Eigen::Map<const Eigen::VectorXd>(jp, m) * dl[-1 - p];
+        jp += m;
+      }
+    }
+    model_decrease -= rv.dot(jd) + 0.5 * jd.squaredNorm();
+  }
+  return model_decrease;
+}
+
+void WindowSolver::applyStep(const Eigen::VectorXd& dx, const std::vector<double>& dl) {
+  std::vector<double> tmp;
+  for (const State& s : states_) {
+    if (s.manifold) {
+      tmp.resize(s.ambient);
+      s.manifold->Plus(s.x, dx.data() + s.offset, tmp.data());
+      std::copy(tmp.begin(), tmp.end(), s.x);
+    } else {
+      for (int i = 0; i < s.tangent; ++i) s.x[i] += dx[s.offset + i];
+    }
+  }
+  for (size_t l = 0; l < dl.size(); ++l) *landmarks_[l] += dl[l];
+}
+
+namespace {
+
+double stepNorm(const Eigen::VectorXd& dx, const std::vector<double>& dl) {
+  double s = 0;
+  for (double v : dl) s += v * v;
+  return std::sqrt(dx.squaredNorm() + s);
+}
+
+double pointNorm(const std::vector<double>& x0, const std::vector<double>& l0) {
+  double x_norm = 0.0;
+  for (double v : x0) x_norm += v * v;
+  for (double v : l0) x_norm += v * v;
+  return std::sqrt(x_norm);
+}
+
+}  // namespace
+
+WindowSolverSummary WindowSolver::solve(const WindowSolverOptions& opt,
+                                        WindowSolverWorkspace* workspace) {
+  const auto t_start = std::chrono::steady_clock::now();
+  WindowSolverSummary sum;
+  WindowSolverWorkspace local;
+  WindowSolverWorkspace& ws = workspace ? *workspace : local;
+  ws.H.resize(dim_, dim_);
+  ws.Hd.resize(dim_, dim_);
+  Eigen::VectorXd g(dim_), dx(dim_);
+  std::vector<double> dl(landmarks_.size());
   std::vector<double> x0, l0;
 
   double cost = linearize();
@@ -279,89 +382,22 @@ WindowSolverSummary WindowSolver::solve(const WindowSolverOptions& opt) {
     const auto t_lin = std::chrono::steady_clock::now();
     if (!built) {
       // Kept across rejected steps: only the damping changes.
-      buildNormalEquations(&H, &g);
+      buildNormalEquations(&ws.H, &g);
       built = true;
     }
-    // LM damping, landmark elimination, Cholesky (in place).
-    Hd = H;
-    for (int i = 0; i < n; ++i) Hd(i, i) += lmDiagonal(H(i, i)) / radius;
-    Eigen::VectorXd gs = g;
-    std::vector<double> hd(nl);
-    for (size_t l = 0; l < nl; ++l) {
-      hd[l] = hll_[l] + lmDiagonal(hll_[l]) / radius;
-      const double inv = 1.0 / hd[l];
-      for (const Coupling& a : couple_[l]) {
-        const State& sa = states_[a.state];
-        gs.segment(sa.offset, sa.tangent).noalias() -= a.w * (gl_[l] * inv);
-        for (const Coupling& b : couple_[l]) {
-          const State& sb = states_[b.state];
-          if (sa.offset < sb.offset) continue;
-          if (sa.tangent == 6 && sb.tangent == 6)
-            Hd.block<6, 6>(sa.offset, sb.offset).noalias() -=
-                (inv * a.w.head<6>()) * b.w.head<6>().transpose();
-          else
-            Hd.block(sa.offset, sb.offset, sa.tangent, sb.tangent).noalias() -=
-                (inv * a.w).lazyProduct(b.w.transpose());
-        }
-      }
-    }
-    Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> llt(Hd);
-    bool step_ok = llt.info() == Eigen::Success;
-    if (step_ok) {
-      dx = -llt.solve(gs);
-      step_ok = dx.allFinite();
-    }
-    if (step_ok) {
-      for (size_t l = 0; l < nl; ++l) {
-        double s = gl_[l];
-        for (const Coupling& a : couple_[l])
-          s += a.w.dot(dx.segment(states_[a.state].offset, states_[a.state].tangent));
-        dl[l] = -s / hd[l];
-      }
-    }
+    bool step_ok = dampedStep(ws.H, g, radius, &ws.Hd, &dx, &dl);
     sum.linear_solver_ms += 1e3 * secondsSince(t_lin);
     ++sum.iterations;
 
     double model_decrease = 0.0;
     if (step_ok) {
-      Eigen::VectorXd jd_buf;
-      // Model: 1/2 |r + J d|^2 -> decrease = -(r.Jd + 1/2 |Jd|^2).
-      for (const Residual& r : residuals_) {
-        const int m = r.cost->num_residuals();
-        Eigen::Map<const Eigen::VectorXd> rv(&res_[r.res_offset], m);
-        if (jd_buf.size() < m) jd_buf.resize(m);
-        auto jd = jd_buf.head(m);
-        jd.setZero();
-        const double* jp = &jac_[r.jac_offset];
-        for (int p : r.params) {
-          if (p >= 0) {
-            const State& s = states_[p];
-            jd.noalias() += Eigen::Map<const RowMat>(jp, m, s.tangent)
-                                .lazyProduct(dx.segment(s.offset, s.tangent));
-            jp += static_cast<size_t>(m) * s.tangent;
-          } else {
-            jd += Eigen::Map<const Eigen::VectorXd>(jp, m) * dl[-1 - p];
-            jp += m;
-          }
-        }
-        model_decrease -= rv.dot(jd) + 0.5 * jd.squaredNorm();
-      }
+      model_decrease = modelDecrease(dx, dl);
       step_ok = model_decrease > 0.0;
     }
     double new_cost = INFINITY;
     if (step_ok) {
       snapshot(&x0, &l0);
-      std::vector<double> tmp;
-      for (const State& s : states_) {
-        if (s.manifold) {
-          tmp.resize(s.ambient);
-          s.manifold->Plus(s.x, dx.data() + s.offset, tmp.data());
-          std::copy(tmp.begin(), tmp.end(), s.x);
-        } else {
-          for (int i = 0; i < s.tangent; ++i) s.x[i] += dx[s.offset + i];
-        }
-      }
-      for (size_t l = 0; l < nl; ++l) *landmarks_[l] += dl[l];
+      applyStep(dx, dl);
       new_cost = this->cost();
     }
     const double rho = step_ok ? (cost - new_cost) / model_decrease : -1.0;
@@ -369,8 +405,10 @@ WindowSolverSummary WindowSolver::solve(const WindowSolverOptions& opt) {
         std::abs(cost - new_cost) <= opt.function_tolerance * cost) {
       // As Ceres: a candidate that changes the cost by less than the tolerance ends the
       // solve (kept when it is no worse).
-      if (new_cost > cost) restore(x0, l0);
-      else cost = new_cost, ++sum.successful_steps;
+      if (new_cost > cost)
+        restore(x0, l0);
+      else
+        cost = new_cost, ++sum.successful_steps;
       sum.converged = true;
       break;
     }
@@ -380,19 +418,11 @@ WindowSolverSummary WindowSolver::solve(const WindowSolverOptions& opt) {
       const double tmp = 2.0 * rho - 1.0;
       radius = std::min(radius / std::max(1.0 / 3.0, 1.0 - tmp * tmp * tmp), 1e16);
       decrease = 2.0;
-      const double step_norm = std::sqrt(dx.squaredNorm() + [&] {
-        double s = 0;
-        for (double v : dl) s += v * v;
-        return s;
-      }());
-      double x_norm = 0.0;
-      for (double v : x0) x_norm += v * v;
-      for (double v : l0) x_norm += v * v;
-      x_norm = std::sqrt(x_norm);
       cost = new_cost;
       relinearize = true;
       if (change <= opt.function_tolerance * (cost + change) ||
-          step_norm <= opt.parameter_tolerance * (x_norm + opt.parameter_tolerance)) {
+          stepNorm(dx, dl) <=
+              opt.parameter_tolerance * (pointNorm(x0, l0) + opt.parameter_tolerance)) {
         sum.converged = true;
         break;
       }

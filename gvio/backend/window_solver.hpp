@@ -30,6 +30,11 @@
 
 namespace gvio {
 
+// The IRLS weight of a robust loss (Ceres' first-order Corrector, valid for rho'' <= 0, e.g.
+// Cauchy): residual and Jacobian are scaled by sqrt(rho'(|r|^2)). *rho0 gets rho(|r|^2).
+// Used by WindowSolver and by the marginalization; throws for a loss with rho'' > 0.
+double robustWeight(const ceres::LossFunction& loss, double sq_norm, double* rho0 = nullptr);
+
 struct WindowSolverOptions {
   int max_iterations = 8;
   double function_tolerance = 1e-4;
@@ -40,12 +45,18 @@ struct WindowSolverOptions {
 };
 
 struct WindowSolverSummary {
-  int iterations = 0;           // evaluations of the linearization, the initial one included
+  int iterations = 0;  // evaluations of the linearization, the initial one included
   int successful_steps = 0;
-  double initial_cost = 0.0;    // 1/2 sum rho(|r|^2), as Ceres' cost
+  double initial_cost = 0.0;  // 1/2 sum rho(|r|^2), as Ceres' cost
   double final_cost = 0.0;
   double linear_solver_ms = 0.0;  // elimination + Cholesky + back-substitution
   bool converged = false;
+};
+
+// The n x n scratch matrices of a solve. The estimator keeps one across its per-frame solves
+// (allocating them afresh costs page faults on every solve); solve() without one uses its own.
+struct WindowSolverWorkspace {
+  Eigen::MatrixXd H, Hd;
 };
 
 class WindowSolver {
@@ -61,7 +72,8 @@ class WindowSolver {
   void addResidual(const ceres::CostFunction* cost, const ceres::LossFunction* loss,
                    const std::vector<int>& params);
 
-  WindowSolverSummary solve(const WindowSolverOptions& options);
+  WindowSolverSummary solve(const WindowSolverOptions& options,
+                            WindowSolverWorkspace* workspace = nullptr);
 
   // 1/2 sum rho(|r|^2) at the current parameters.
   double cost() const;
@@ -91,6 +103,10 @@ class WindowSolver {
     Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 16, 1> w;  // no heap: blocks <= 16 dims
   };
   void buildNormalEquations(Eigen::MatrixXd* H, Eigen::VectorXd* g);
+  bool dampedStep(const Eigen::MatrixXd& H, const Eigen::VectorXd& g, double radius,
+                  Eigen::MatrixXd* Hd, Eigen::VectorXd* dx, std::vector<double>* dl) const;
+  double modelDecrease(const Eigen::VectorXd& dx, const std::vector<double>& dl) const;
+  void applyStep(const Eigen::VectorXd& dx, const std::vector<double>& dl);
 
   std::vector<State> states_;
   std::vector<double*> landmarks_;
@@ -98,7 +114,7 @@ class WindowSolver {
   int dim_ = 0;  // total state tangent size
   std::vector<double> jac_, res_;
   std::vector<std::vector<Coupling>> couple_;  // per landmark, in first-seen order
-  std::vector<double> hll_, gl_;                // per landmark: J_l^T J_l, J_l^T r
+  std::vector<double> hll_, gl_;               // per landmark: J_l^T J_l, J_l^T r
 };
 
 }  // namespace gvio

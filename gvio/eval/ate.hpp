@@ -5,7 +5,7 @@
 #include <vector>
 
 #include "gvio/eval/association.hpp"
-#include "gvio/eval/umeyama.hpp"
+#include "gvio/core/umeyama.hpp"
 #include "gvio/io/trajectory_io.hpp"
 
 namespace gvio {

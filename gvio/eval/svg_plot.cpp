@@ -41,22 +41,6 @@ int decimalsFor(const std::vector<double>& ticks) {
   return std::max(0, static_cast<int>(-std::floor(std::log10(step) + 1e-9)));
 }
 
-std::string escape(const std::string& s) {
-  std::string o;
-  for (char c : s) {
-    if (c == '<')
-      o += "&lt;";
-    else if (c == '>')
-      o += "&gt;";
-    else if (c == '&')
-      o += "&amp;";
-    else if (c == '"')
-      o += "&quot;";
-    else
-      o += c;
-  }
-  return o;
-}
 
 Range padded(double lo, double hi) {
   if (!(hi > lo)) {
@@ -103,10 +87,10 @@ void axes(std::ostringstream& s, const Panel& p, const std::string& xlabel,
       << num(v, yd) << "</text>\n";
   }
   s << "<text x=\"" << p.x0 + p.w / 2 << "\" y=\"" << p.y0 + p.h + 36
-    << "\" text-anchor=\"middle\">" << escape(xlabel) << "</text>\n";
+    << "\" text-anchor=\"middle\">" << xmlEscape(xlabel) << "</text>\n";
   const double yl = p.x0 - 52, ym = p.y0 + p.h / 2;
   s << "<text x=\"" << yl << "\" y=\"" << ym << "\" text-anchor=\"middle\" transform=\"rotate(-90 "
-    << yl << " " << ym << ")\">" << escape(ylabel) << "</text>\n";
+    << yl << " " << ym << ")\">" << xmlEscape(ylabel) << "</text>\n";
 }
 
 void legendEntry(std::ostringstream& s, double x, double y, const char* colour,
@@ -114,7 +98,7 @@ void legendEntry(std::ostringstream& s, double x, double y, const char* colour,
   s << "<line x1=\"" << x << "\" y1=\"" << y - 4 << "\" x2=\"" << x + 24 << "\" y2=\"" << y - 4
     << "\" stroke=\"" << colour << "\" stroke-width=\"2\""
     << (dashed ? " stroke-dasharray=\"6,4\"" : "") << "/>\n<text x=\"" << x + 30 << "\" y=\"" << y
-    << "\">" << escape(label) << "</text>\n";
+    << "\">" << xmlEscape(label) << "</text>\n";
 }
 
 void legendBox(std::ostringstream& s, double x, double y, double w, double h) {
@@ -186,7 +170,7 @@ void writeTrajectorySvg(const std::string& path, const std::vector<StampedPose>&
     << "\" font-family=\"sans-serif\" font-size=\"12\">\n<rect width=\"100%\" height=\"100%\" "
     << "fill=\"white\"/>\n";
   s << "<text x=\"" << W / 2 << "\" y=\"24\" text-anchor=\"middle\" font-size=\"16\">"
-    << escape(title.empty() ? "gvio eval" : title) << "</text>\n";
+    << xmlEscape(title.empty() ? "gvio eval" : title) << "</text>\n";
   s << "<text x=\"" << top.x0 + top.w / 2 << "\" y=\"50\" text-anchor=\"middle\">top view (x-y), "
     << "equal scale</text>\n";
   axes(s, top, "x [m]", "y [m]");
@@ -220,6 +204,23 @@ void writeTrajectorySvg(const std::string& path, const std::vector<StampedPose>&
 
 void writeTrajectorySvg(const std::string& path, const AteResult& r, const std::string& title) {
   writeTrajectorySvg(path, r.gt_matched, r.est_aligned, r.t, r.errors_m, title);
+}
+
+std::string xmlEscape(const std::string& s) {
+  std::string o;
+  for (char c : s) {
+    if (c == '<')
+      o += "&lt;";
+    else if (c == '>')
+      o += "&gt;";
+    else if (c == '&')
+      o += "&amp;";
+    else if (c == '"')
+      o += "&quot;";
+    else
+      o += c;
+  }
+  return o;
 }
 
 }  // namespace gvio

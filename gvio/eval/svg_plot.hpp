@@ -21,4 +21,8 @@ void writeTrajectorySvg(const std::string& path, const AteResult& r, const std::
 // Tick positions for an axis over [lo, hi]: about `target` ticks at 1, 2 or 5 x 10^k.
 std::vector<double> niceTicks(double lo, double hi, int target = 6);
 
+// Text safe inside XML/HTML elements and attribute values: < > & " as entities (the SVG
+// plots' labels and the HTML report's title).
+std::string xmlEscape(const std::string& s);
+
 }  // namespace gvio

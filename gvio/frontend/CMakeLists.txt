@@ -12,4 +12,4 @@ gvio_module(NAME frontend
           stereo_matcher.cpp stereo_verifier.cpp frontend.cpp frontend_draw.cpp
   DEPS ${frontend_deps}
   TEST_DEPS ${frontend_test_deps})
-target_include_directories(gvio_frontend PUBLIC ${OpenCV_INCLUDE_DIRS})
+target_include_directories(gvio_frontend SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})

@@ -16,7 +16,7 @@
 #include "gvio/frontend/frontend_config.hpp"
 #include "gvio/frontend/grid_detector.hpp"
 #include "gvio/frontend/klt_tracker.hpp"
-#include "gvio/frontend/observations.hpp"
+#include "gvio/core/measurements.hpp"
 #include "gvio/frontend/stereo_matcher.hpp"
 #include "gvio/frontend/stereo_verifier.hpp"
 #include "gvio/io/dataset.hpp"

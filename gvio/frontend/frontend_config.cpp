@@ -2,8 +2,9 @@
 
 namespace gvio {
 
-void bindFrontendConfig(ConfigSchema& s, FrontendConfig* c, const std::string& prefix) {
-  const std::string p = prefix.empty() ? "" : prefix + ".";
+namespace {
+
+void bindDetectorKltAndDense(ConfigSchema& s, FrontendConfig* c, const std::string& p) {
   DetectorConfig& d = c->detector;
   s.add(p + "detector.cell_px", &d.cell_px, "grid cell side (px) for FAST detection",
         Range::between(4, 4096));
@@ -12,14 +13,11 @@ void bindFrontendConfig(ConfigSchema& s, FrontendConfig* c, const std::string& p
   s.add(p + "detector.fast_threshold", &d.fast_threshold, "nominal FAST threshold per cell",
         Range::between(1, 255));
   s.add(p + "detector.fast_threshold_min", &d.fast_threshold_min,
-        "lowest FAST threshold the per-cell adaptation may reach",
-        Range::between(1, 255));
+        "lowest FAST threshold the per-cell adaptation may reach", Range::between(1, 255));
   s.add(p + "detector.fast_threshold_step", &d.fast_threshold_step,
-        "threshold decrement per retry where a cell yields no corner",
-        Range::between(1, 255));
+        "threshold decrement per retry where a cell yields no corner", Range::between(1, 255));
   s.add(p + "detector.mask_radius_px", &d.mask_radius_px,
-        "no new feature within this radius of an existing one (px)",
-        Range::between(0, 1000));
+        "no new feature within this radius of an existing one (px)", Range::between(0, 1000));
   s.add(p + "detector.border_px", &d.border_px, "no feature closer than this to the border (px)",
         Range::between(0, 1000));
   s.add(p + "detector.max_features", &d.max_features, "cap on features per frame (0 = none)",
@@ -31,17 +29,14 @@ void bindFrontendConfig(ConfigSchema& s, FrontendConfig* c, const std::string& p
         Range::between(0, 10000));
 
   KltConfig& k = c->klt;
-  s.add(p + "klt.win_px", &k.win_px, "KLT window side (px)",
-        Range::between(3, 101));
+  s.add(p + "klt.win_px", &k.win_px, "KLT window side (px)", Range::between(3, 101));
   s.add(p + "klt.retry_win_px", &k.retry_win_px,
         "points lost with win_px are tracked again with this wider window (0 = off)",
         Range::between(0, 101));
   s.add(p + "klt.pyr_levels", &k.pyr_levels, "KLT pyramid levels above the base image",
         Range::between(0, 10));
-  s.add(p + "klt.max_iters", &k.max_iters, "KLT iterations per level",
-        Range::between(1, 1000));
-  s.add(p + "klt.eps", &k.eps, "KLT convergence threshold (px)",
-        Range::above(0, 100));
+  s.add(p + "klt.max_iters", &k.max_iters, "KLT iterations per level", Range::between(1, 1000));
+  s.add(p + "klt.eps", &k.eps, "KLT convergence threshold (px)", Range::above(0, 100));
   s.add(p + "klt.fb_max_px", &k.fb_max_px, "forward-backward error limit (px)",
         Range::above(0, 1000));
   s.add(p + "klt.min_eig", &k.min_eig, "KLT minimum eigenvalue of the window's gradient matrix",
@@ -52,15 +47,16 @@ void bindFrontendConfig(ConfigSchema& s, FrontendConfig* c, const std::string& p
   s.add(p + "klt.normalize_brightness", &k.normalize_brightness,
         "scale each image to a fixed mean/std before KLT (global gain/offset invariance)");
   s.add(p + "klt.gain_compensation", &k.gain_compensation,
-        "per-window gain compensation in gvio's LK kernel (exposure steps, flicker, left/right gain)");
+        "per-window gain compensation in gvio's LK kernel (exposure steps, flicker, left/right "
+        "gain)");
 
   DenseConfig& n = c->dense;
   s.addChoice(p + "dense.preset", &n.preset, {"ultrafast", "fast", "medium"},
               "OpenCV DIS optical flow preset");
-  s.add(p + "dense.finest_scale", &n.finest_scale, "DIS finest scale (0 = full resolution; -1 = preset)",
-        Range::between(-1, 10));
-  s.add(p + "dense.grad_desc_iters", &n.grad_desc_iters, "DIS gradient descent iterations (-1 = preset)",
-        Range::between(-1, 1000));
+  s.add(p + "dense.finest_scale", &n.finest_scale,
+        "DIS finest scale (0 = full resolution; -1 = preset)", Range::between(-1, 10));
+  s.add(p + "dense.grad_desc_iters", &n.grad_desc_iters,
+        "DIS gradient descent iterations (-1 = preset)", Range::between(-1, 1000));
   s.add(p + "dense.var_refine_iters", &n.var_refine_iters,
         "DIS variational refinement iterations (0 = off: sharper flow at the features; -1 = "
         "preset)",
@@ -70,7 +66,9 @@ void bindFrontendConfig(ConfigSchema& s, FrontendConfig* c, const std::string& p
         Range::above(0, 10000));
   s.add(p + "dense.norm_eps", &n.norm_eps, "epsilon of the min-max normalization (paper eq. 6)",
         Range::above(0, 1));
+}
 
+void bindStereoAndVerification(ConfigSchema& s, FrontendConfig* c, const std::string& p) {
   StereoConfig& st = c->stereo;
   s.addChoice(p + "stereo.matcher", &st.matcher, {"klt", "dense", "searaft"},
               "stereo matcher: klt (S-KLT), dense (DIS flow), searaft (learned)");
@@ -83,8 +81,7 @@ void bindFrontendConfig(ConfigSchema& s, FrontendConfig* c, const std::string& p
         "pyramid levels of the KLT stereo matcher (large disparities need more)",
         Range::between(0, 10));
   s.add(p + "stereo.klt_win_px", &st.klt_win_px,
-        "KLT stereo matcher window side (px; 0 = frontend.klt.win_px)",
-        Range::between(0, 101));
+        "KLT stereo matcher window side (px; 0 = frontend.klt.win_px)", Range::between(0, 101));
   s.add(p + "stereo.klt_init_depth_m", &st.klt_init_depth_m,
         "KLT stereo initial guess: left ray at this depth projected right (0 = same pixel)",
         Range::atLeast(0));
@@ -115,13 +112,20 @@ void bindFrontendConfig(ConfigSchema& s, FrontendConfig* c, const std::string& p
 
   CovarianceConfig& cv = c->covariance;
   s.add(p + "covariance.sigma_obs_px2", &cv.sigma_obs_px2,
-        "Sigma_obs: isotropic variance of KLT/detected observations (px^2)",
-        Range::above(0));
+        "Sigma_obs: isotropic variance of KLT/detected observations (px^2)", Range::above(0));
   s.add(p + "covariance.lambda_px2", &cv.lambda_px2,
         "lambda of Sigma_pro = Sigma_obs + lambda sigma_hat^2 I (px^2, paper eq. 8)",
         Range::atLeast(0));
   s.add(p + "covariance.weighting", &cv.weighting,
         "uncertainty-informed covariance for dense/learned matches (off: Sigma_obs)");
+}
+
+}  // namespace
+
+void bindFrontendConfig(ConfigSchema& s, FrontendConfig* c, const std::string& prefix) {
+  const std::string p = prefix.empty() ? "" : prefix + ".";
+  bindDetectorKltAndDense(s, c, p);
+  bindStereoAndVerification(s, c, p);
 }
 
 void bindSearaftConfig(ConfigSchema& s, SearaftConfig* c, const std::string& prefix) {

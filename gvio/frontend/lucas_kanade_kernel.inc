@@ -22,8 +22,8 @@
 // One chunk of the patch: P[y][x ...] for patch rows y = 0 ... W + 1 (window rows -1 ... W)
 // and columns [x, x + U::kLanes) (window columns x - 1 ...), sampled at (ix + a, iy + b).
 template <class U>
-inline void patchChunk(const Level& A, int ix, int iy, int W, int stride, int x, float a,
-                       float b, float* P) {
+inline void patchChunk(const Level& A, int ix, int iy, int W, int stride, int x, float a, float b,
+                       float* P) {
   using F = typename U::F;
   const F va = U::set1(a), vb = U::set1(b);
   const uint8_t* r =
@@ -96,7 +96,8 @@ inline void iterateChunk(const Level& B, int jx, int jy, int W, int stride, int 
                          bool gain, float* s) {
   using F = typename U::F;
   const F va = U::set1(a), vb = U::set1(b);
-  const uint8_t* r = B.img + static_cast<ptrdiff_t>(jy) * static_cast<ptrdiff_t>(B.img_step) + jx + x;
+  const uint8_t* r =
+      B.img + static_cast<ptrdiff_t>(jy) * static_cast<ptrdiff_t>(B.img_step) + jx + x;
   auto rowAt = [&](const uint8_t* p) {
     const F p0 = U::loadPixels(p), p1 = U::loadPixels(p + 1);
     return U::fmadd(va, U::sub(p1, p0), p0);
@@ -129,6 +130,24 @@ inline void iterateChunk(const Level& B, int jx, int jy, int W, int stride, int 
     hp = hn;
   }
   s[0] += U::hsum(s1), s[1] += U::hsum(s2);
+}
+
+// The mismatch vector b = sum (J - I) (gx, gy) of the window at (jx + a, jy + b) in B, into
+// sb[0..1]; with gain compensation the residual is alpha J - I with alpha = sum I / sum J (the
+// window's gain change removed; t: sum I, sum I gx, sum I gy of the template).
+inline void windowResidual(const Level& B, int jx, int jy, float a, float b, int W, int stride,
+                           int nv, bool tail, int xt, const float* Ib, const float* gxb,
+                           const float* gyb, bool gain, const float* t, float* sb) {
+  constexpr int L = V::kLanes;
+  for (int c = 0; c < nv; ++c)
+    iterateChunk<V>(B, jx, jy, W, stride, L * c, std::min(L, W - L * c), a, b, Ib, gxb, gyb, gain,
+                    sb);
+  if (tail) iterateChunk<T>(B, jx, jy, W, stride, xt, W - xt, a, b, Ib, gxb, gyb, gain, sb);
+  if (gain) {
+    const float alpha = sb[4] > 1e-3f * static_cast<float>(W * W) ? t[0] / sb[4] : 1.0f;
+    sb[0] = alpha * sb[2] - t[1];
+    sb[1] = alpha * sb[3] - t[2];
+  }
 }
 
 inline bool trackPoint(const Level* from, const Level* to, int max_level, cv::Point2f p0,
@@ -185,24 +204,16 @@ inline bool trackPoint(const Level* from, const Level* to, int max_level, cv::Po
     next.x -= half, next.y -= half;
     cv::Point2f prev_delta;
     for (int j = 0; j < prm.max_iters; ++j) {
-      const int jx = static_cast<int>(std::floor(next.x)), jy = static_cast<int>(std::floor(next.y));
+      const int jx = static_cast<int>(std::floor(next.x)),
+                jy = static_cast<int>(std::floor(next.y));
       if (jx < -W || jx >= B.cols || jy < -W || jy >= B.rows) {
         if (level == 0) ok = false;
         break;
       }
       const float a = next.x - jx, b = next.y - jy;
       float sb[5] = {0.0f, 0.0f, 0.0f, 0.0f, 0.0f};
-      for (int c = 0; c < nv; ++c)
-        iterateChunk<V>(B, jx, jy, W, stride, L * c, std::min(L, W - L * c), a, b, Ib, gxb, gyb,
-                        prm.gain_compensation, sb);
-      if (tail)
-        iterateChunk<T>(B, jx, jy, W, stride, xt, W - xt, a, b, Ib, gxb, gyb, prm.gain_compensation, sb);
-      if (prm.gain_compensation) {
-        // Residual alpha J - I with alpha = sum I / sum J: the window's gain change removed.
-        const float alpha = sb[4] > 1e-3f * static_cast<float>(W * W) ? t[0] / sb[4] : 1.0f;
-        sb[0] = alpha * sb[2] - t[1];
-        sb[1] = alpha * sb[3] - t[2];
-      }
+      windowResidual(B, jx, jy, a, b, W, stride, nv, tail, xt, Ib, gxb, gyb, prm.gain_compensation,
+                     t, sb);
       const float b1 = sb[0], b2 = sb[1];
       const cv::Point2f delta((A12 * b2 - A22 * b1) * inv_d, (A12 * b1 - A11 * b2) * inv_d);
       next += delta;

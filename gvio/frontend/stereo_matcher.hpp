@@ -14,7 +14,7 @@
 #include "gvio/frontend/dis_flow.hpp"
 #include "gvio/frontend/frontend_config.hpp"
 #include "gvio/frontend/klt_tracker.hpp"
-#include "gvio/frontend/observations.hpp"
+#include "gvio/core/measurements.hpp"
 
 namespace gvio {
 

@@ -13,27 +13,18 @@ double epipolarResidual(const Mat3& E, const Vec3& z_l, const Vec3& z_r, bool no
   return nn > 1e-12 ? r / (nn * z_l.norm()) : 0.0;
 }
 
-bool triangulateMidpoint(const SE3& T_c0_c1, const Vec3& z_l, const Vec3& z_r, Vec3* p_c0) {
-  // a z_l ~ t + b w with w = R z_r: least squares over (a, b) of |a z_l - b w - t|^2.
-  const Vec3 w = T_c0_c1.rotation() * z_r;
-  const Vec3& t = T_c0_c1.translation();
-  Eigen::Matrix2d A;
-  A << z_l.dot(z_l), -z_l.dot(w), -z_l.dot(w), w.dot(w);
-  const Eigen::Vector2d rhs(z_l.dot(t), -w.dot(t));
-  const double det = A.determinant();
-  if (std::abs(det) < 1e-12) return false;
-  const Eigen::Vector2d ab = A.inverse() * rhs;
-  *p_c0 = 0.5 * (ab(0) * z_l + (t + ab(1) * w));
-  return true;
-}
-
 const char* verdictName(MatchVerdict v) {
   switch (v) {
-    case MatchVerdict::kAccepted: return "accepted";
-    case MatchVerdict::kInvalid: return "invalid";
-    case MatchVerdict::kRejectedUncertainty: return "uncertainty";
-    case MatchVerdict::kRejectedEpipolar: return "epipolar";
-    case MatchVerdict::kRejectedDepth: return "depth";
+    case MatchVerdict::kAccepted:
+      return "accepted";
+    case MatchVerdict::kInvalid:
+      return "invalid";
+    case MatchVerdict::kRejectedUncertainty:
+      return "uncertainty";
+    case MatchVerdict::kRejectedEpipolar:
+      return "epipolar";
+    case MatchVerdict::kRejectedDepth:
+      return "depth";
   }
   return "?";
 }
@@ -41,11 +32,21 @@ const char* verdictName(MatchVerdict v) {
 void VerifyCounts::add(MatchVerdict v) {
   ++checked;
   switch (v) {
-    case MatchVerdict::kAccepted: ++accepted; break;
-    case MatchVerdict::kInvalid: ++invalid; break;
-    case MatchVerdict::kRejectedUncertainty: ++rejected_uncertainty; break;
-    case MatchVerdict::kRejectedEpipolar: ++rejected_epipolar; break;
-    case MatchVerdict::kRejectedDepth: ++rejected_depth; break;
+    case MatchVerdict::kAccepted:
+      ++accepted;
+      break;
+    case MatchVerdict::kInvalid:
+      ++invalid;
+      break;
+    case MatchVerdict::kRejectedUncertainty:
+      ++rejected_uncertainty;
+      break;
+    case MatchVerdict::kRejectedEpipolar:
+      ++rejected_epipolar;
+      break;
+    case MatchVerdict::kRejectedDepth:
+      ++rejected_depth;
+      break;
   }
 }
 

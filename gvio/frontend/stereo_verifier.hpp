@@ -6,6 +6,7 @@
 
 #include "gvio/core/calibration.hpp"
 #include "gvio/core/lie.hpp"
+#include "gvio/core/triangulation.hpp"  // triangulateMidpoint: the depth gate's point
 #include "gvio/frontend/frontend_config.hpp"
 
 namespace gvio {
@@ -14,10 +15,6 @@ namespace gvio {
 // between z_l and the epipolar plane of z_r, so that eps_geo is an angle (rad) independent of
 // the baseline's length (|E z_r| = |t| sin(angle(t, R z_r)) ~ |t| for forward rays).
 double epipolarResidual(const Mat3& E, const Vec3& z_l, const Vec3& z_r, bool normalized);
-
-// Midpoint triangulation of unit bearings z_l (camera 0) and z_r (camera 1): the point of
-// closest approach of the two rays, in camera 0. False for (near-)parallel rays.
-bool triangulateMidpoint(const SE3& T_c0_c1, const Vec3& z_l, const Vec3& z_r, Vec3* p_c0);
 
 enum class MatchVerdict : uint8_t {
   kAccepted = 0,

@@ -40,7 +40,7 @@ else()
 endif()
 
 if(gvio_rosbag_found)
-  set(gvio_rosbag_source rosbag_io.cpp)
+  set(gvio_rosbag_source rosbag_decode.cpp rosbag_read.cpp rosbag_write.cpp)
 else()
   set(gvio_rosbag_source rosbag_io_missing.cpp)
 endif()

@@ -8,21 +8,10 @@
 
 #include "gvio/core/calibration.hpp"
 #include "gvio/core/lie.hpp"
+#include "gvio/core/measurements.hpp"
 #include "gvio/core/time.hpp"
 
 namespace gvio {
-
-struct ImuSample {
-  TimeNs t = 0;
-  Vec3 gyro = Vec3::Zero();   // rad/s, IMU frame
-  Vec3 accel = Vec3::Zero();  // m/s^2 specific force, IMU frame
-};
-
-// False for IMU values no sensor produces (|w| > 1000 rad/s, |a| > 10000 m/s^2): readers
-// skip such samples with a warning, like NaN ones.
-inline bool imuPlausible(const Vec3& gyro, const Vec3& accel) {
-  return gyro.allFinite() && accel.allFinite() && gyro.norm() <= 1e3 && accel.norm() <= 1e4;
-}
 
 struct StereoFrame {
   TimeNs t = 0;

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "gvio/io/dataset.hpp"
+#include "gvio/io/warning_tally.hpp"
 
 namespace gvio {
 
@@ -81,11 +82,7 @@ class EurocReader final : public DatasetReader {
   size_t next_frame_ = 0;
   size_t imu_end_ = 0;  // one past the last IMU sample yielded
   double mocap_coverage_ = 1.0;
-  struct Warning {
-    size_t count = 0;
-    std::string example;
-  };
-  std::map<std::string, Warning> warnings_;
+  WarningTally warnings_;
 };
 
 }  // namespace gvio

@@ -332,15 +332,9 @@ bool FourSeasonsReader::next(DatasetEvent* event) {
 }
 
 void FourSeasonsReader::warn(const std::string& kind, const std::string& example) {
-  Warning& w = warnings_[kind];
-  if (w.count++ == 0) w.example = example;
+  warnings_.add(kind, example);
 }
 
-std::vector<std::string> FourSeasonsReader::warnings() const {
-  std::vector<std::string> out;
-  for (const auto& [kind, w] : warnings_)
-    out.push_back(kind + ": " + std::to_string(w.count) + (w.example.empty() ? "" : " (first: " + w.example + ")"));
-  return out;
-}
+std::vector<std::string> FourSeasonsReader::warnings() const { return warnings_.lines(); }
 
 }  // namespace gvio

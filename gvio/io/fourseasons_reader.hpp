@@ -19,6 +19,7 @@
 
 #include "gvio/io/dataset.hpp"
 #include "gvio/io/trajectory_io.hpp"
+#include "gvio/io/warning_tally.hpp"
 
 namespace gvio {
 
@@ -27,7 +28,7 @@ struct FourSeasonsOptions {
   bool distorted = false;       // raw fisheye images + camchain KB4 instead of rectified
   double stereo_tolerance_s = 1e-3;
   size_t max_frames = 0;
-  ImuCalibration imu;           // 4Seasons publishes no IMU noise model: the preset's values
+  ImuCalibration imu;  // 4Seasons publishes no IMU noise model: the preset's values
 };
 
 class FourSeasonsReader final : public DatasetReader {
@@ -66,11 +67,7 @@ class FourSeasonsReader final : public DatasetReader {
   std::vector<StampedPose> gt_;
   std::optional<std::string> gt_file_;
   size_t next_imu_ = 0, next_frame_ = 0, imu_end_ = 0;
-  struct Warning {
-    size_t count = 0;
-    std::string example;
-  };
-  std::map<std::string, Warning> warnings_;
+  WarningTally warnings_;
 };
 
 }  // namespace gvio

@@ -88,10 +88,11 @@ TEST(Safetensors, RejectsInvalidJson) {
 
 TEST(Safetensors, RejectsSizeMismatchUnknownDtypeAndOverlap) {
   auto withHeader = [](const std::string& js, size_t data) {
-    std::vector<uint8_t> b(8);
+    std::vector<uint8_t> b;
+    b.reserve(8 + js.size() + data);
     const uint64_t n = js.size();
-    for (int i = 0; i < 8; ++i) b[static_cast<size_t>(i)] = static_cast<uint8_t>(n >> (8 * i));
-    b.insert(b.end(), js.begin(), js.end());
+    for (int i = 0; i < 8; ++i) b.push_back(static_cast<uint8_t>(n >> (8 * i)));
+    for (char c : js) b.push_back(static_cast<uint8_t>(c));
     b.resize(b.size() + data, 0);
     return b;
   };

@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <limits>
 #include <stdexcept>
@@ -70,6 +71,13 @@ std::string resolveWeightsPath(const std::string& path) {
   const std::string in_repo = std::string(GVIO_REPO_DIR) + "/" + path;
   if (std::ifstream(in_repo).good()) return in_repo;
 #endif
+  // An installed gvio (cmake --install): <prefix>/bin/gvio, <prefix>/share/gvio/models/...
+  std::error_code ec;
+  const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (!ec) {
+    const std::string installed = (exe.parent_path().parent_path() / "share/gvio" / path).string();
+    if (std::ifstream(installed).good()) return installed;
+  }
   return path;
 }
 
@@ -91,7 +99,6 @@ FlowEngine::FlowEngine(const std::string& weights, const std::string& model,
   auto net = std::make_shared<Network>(modelConfig(modelOfWeights(file, model)));
   net->load(file);
   net_ = net;
-  setThreads(opt_.threads);
 }
 
 void setThreads(int threads) {
@@ -103,7 +110,6 @@ void setThreads(int threads) {
 FlowEngine::FlowEngine(std::shared_ptr<const Network> net, const FlowOptions& opt)
     : net_(std::move(net)), opt_(opt) {
   if (!net_ || !net_->loaded()) throw std::invalid_argument("FlowEngine: network not loaded");
-  setThreads(opt_.threads);
 }
 
 FlowEngine::Prepared FlowEngine::prepare(const at::Tensor& raw) const {

@@ -26,7 +26,6 @@ namespace gvio::searaft {
 struct FlowOptions {
   int iters = 1;         // refinement iterations (the paper runs S with 1; configs use 4/12)
   int scale = 0;         // input resized by 2^scale (0 = full resolution, -1 = half)
-  int threads = 0;       // intra-op threads (0 = leave LibTorch's default: all cores)
   int feature_cache = 4; // images whose features are kept (0 = no caching)
 };
 
@@ -48,7 +47,8 @@ void uncertaintyFromInfo(const cv::Mat& info, const ModelConfig& cfg, double nor
 at::Tensor imageToTensor(const cv::Mat& img);
 
 // A relative weights path that does not exist from the working directory is looked up in the
-// gvio checkout (so the shipped models/ file is found from anywhere); else returned as is.
+// gvio checkout (so the shipped models/ file is found from anywhere), then under an installed
+// gvio's share/gvio/ (beside <prefix>/bin); else returned as is.
 std::string resolveWeightsPath(const std::string& path);
 // `model` unless it is empty or "auto": then the file's __metadata__ gvio_model (written by
 // gvio train), else "S" (the official releases carry no such key).

@@ -20,7 +20,6 @@ std::shared_ptr<searaft::FlowEngine> makeSearaftEngine(const SearaftConfig& cfg)
   searaft::FlowOptions o;
   o.iters = cfg.iters;
   o.scale = cfg.scale;
-  o.threads = cfg.threads;
   o.feature_cache = cfg.feature_cache;
   return std::make_shared<searaft::FlowEngine>(cfg.weights, cfg.model, o);
 }

@@ -19,8 +19,9 @@ struct TensorAllocatorStats {
 
 // Installs the caching allocator as LibTorch's CPU allocator (once; later calls do nothing).
 // Blocks under `kSmallBytes` go straight to malloc; larger ones are cached by exact (64-byte
-// rounded) size, up to `max_cached_bytes` in all (the rest is freed). Called by Network's
-// constructor; GVIO_SEARAFT_CACHING_ALLOCATOR=0 leaves LibTorch's own allocator in place.
+// rounded) size, up to `max_cached_bytes` in all (the rest is freed). Process-wide: called by
+// configureTorchRuntime (torch_runtime.hpp), from the application, never from library code;
+// GVIO_SEARAFT_CACHING_ALLOCATOR=0 leaves LibTorch's own allocator in place.
 void installTensorAllocator(size_t max_cached_bytes = size_t{2} << 30);
 bool tensorAllocatorInstalled();
 TensorAllocatorStats tensorAllocatorStats();

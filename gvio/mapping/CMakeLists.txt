@@ -8,4 +8,4 @@ gvio_module(NAME mapping
           map_experiment.cpp photometric_refine.cpp
   DEPS gvio_core gvio_io gvio_frontend ${OpenCV_LIBS}
   TEST_DEPS ${mapping_test_deps})
-target_include_directories(gvio_mapping PUBLIC ${OpenCV_INCLUDE_DIRS})
+target_include_directories(gvio_mapping SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})

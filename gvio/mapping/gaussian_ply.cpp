@@ -1,7 +1,5 @@
 #include "gvio/mapping/gaussian_ply.hpp"
 
-#include "gvio/core/atomic_file.hpp"
-
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -10,6 +8,8 @@
 #include <map>
 #include <sstream>
 #include <stdexcept>
+
+#include "gvio/core/atomic_file.hpp"
 
 namespace gvio {
 namespace {
@@ -41,6 +41,69 @@ int typeSize(const std::string& t) {
   return 0;
 }
 
+// The vertex properties of a PLY header (name -> byte offset and type in a vertex record).
+struct PlyProp {
+  size_t offset;
+  std::string type;
+};
+struct PlyHeader {
+  size_t count = 0;   // vertices
+  size_t stride = 0;  // bytes per vertex
+  std::map<std::string, PlyProp> props;
+};
+
+// Reads the header up to end_header, checking the format and the required float properties.
+PlyHeader readPlyHeader(std::istream& in, const std::string& path) {
+  std::string line;
+  if (!std::getline(in, line) || line != "ply") throw std::runtime_error(path + ": not a PLY file");
+  PlyHeader h;
+  bool in_vertex = false, have_vertex = false, binary_le = false;
+  while (std::getline(in, line)) {
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    std::istringstream ls(line);
+    std::string word;
+    ls >> word;
+    if (word == "end_header") break;
+    if (word == "format") {
+      std::string fmt;
+      ls >> fmt;
+      binary_le = fmt == "binary_little_endian";
+    } else if (word == "element") {
+      std::string name;
+      ls >> name;
+      if (have_vertex && !in_vertex) continue;
+      in_vertex = name == "vertex";
+      if (in_vertex) {
+        if (!(ls >> h.count)) throw std::runtime_error(path + ": bad vertex count: " + line);
+        have_vertex = true;
+      } else if (have_vertex) {
+        in_vertex = false;  // elements after the vertices are not read
+      } else {
+        throw std::runtime_error(path + ": element '" + name + "' before the vertices");
+      }
+    } else if (word == "property" && in_vertex) {
+      std::string type, name;
+      ls >> type >> name;
+      const int size = typeSize(type);
+      if (size == 0) throw std::runtime_error(path + ": unsupported vertex property: " + line);
+      h.props[name] = {h.stride, type};
+      h.stride += size;
+    }
+  }
+  if (!in) throw std::runtime_error(path + ": header without end_header");
+  if (!binary_le) throw std::runtime_error(path + ": only binary_little_endian PLY is supported");
+  if (!have_vertex) throw std::runtime_error(path + ": no vertex element");
+  for (const char* n : {"x", "y", "z", "f_dc_0", "f_dc_1", "f_dc_2", "opacity", "scale_0",
+                        "scale_1", "scale_2", "rot_0", "rot_1", "rot_2", "rot_3"}) {
+    auto it = h.props.find(n);
+    if (it == h.props.end())
+      throw std::runtime_error(path + ": missing vertex property '" + n + "'");
+    if (it->second.type != "float" && it->second.type != "float32")
+      throw std::runtime_error(path + ": vertex property '" + std::string(n) + "' is not float");
+  }
+  return h;
+}
+
 }  // namespace
 
 void writeGaussianPly(const std::string& path, const std::vector<Gaussian>& gaussians) {
@@ -68,7 +131,8 @@ void writeGaussianPly(const std::string& path, const std::vector<Gaussian>& gaus
       row[k++] = static_cast<float>(q.x());
       row[k++] = static_cast<float>(q.y());
       row[k++] = static_cast<float>(q.z());
-      file.write(std::string(reinterpret_cast<const char*>(row.data()), row.size() * sizeof(float)));
+      file.write(
+          std::string(reinterpret_cast<const char*>(row.data()), row.size() * sizeof(float)));
     }
     file.commit();
   }
@@ -77,58 +141,9 @@ void writeGaussianPly(const std::string& path, const std::vector<Gaussian>& gaus
 std::vector<Gaussian> readGaussianPly(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw std::runtime_error(path + ": cannot open");
-  std::string line;
-  if (!std::getline(in, line) || line != "ply") throw std::runtime_error(path + ": not a PLY file");
-  size_t count = 0;
-  bool in_vertex = false, have_vertex = false, binary_le = false;
-  struct Prop {
-    size_t offset;
-    std::string type;
-  };
-  std::map<std::string, Prop> props;
-  size_t stride = 0;
-  while (std::getline(in, line)) {
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    std::istringstream ls(line);
-    std::string word;
-    ls >> word;
-    if (word == "end_header") break;
-    if (word == "format") {
-      std::string fmt;
-      ls >> fmt;
-      binary_le = fmt == "binary_little_endian";
-    } else if (word == "element") {
-      std::string name;
-      ls >> name;
-      if (have_vertex && !in_vertex) continue;
-      in_vertex = name == "vertex";
-      if (in_vertex) {
-        if (!(ls >> count)) throw std::runtime_error(path + ": bad vertex count: " + line);
-        have_vertex = true;
-      } else if (have_vertex) {
-        in_vertex = false;  // elements after the vertices are not read
-      } else {
-        throw std::runtime_error(path + ": element '" + name + "' before the vertices");
-      }
-    } else if (word == "property" && in_vertex) {
-      std::string type, name;
-      ls >> type >> name;
-      const int size = typeSize(type);
-      if (size == 0) throw std::runtime_error(path + ": unsupported vertex property: " + line);
-      props[name] = {stride, type};
-      stride += size;
-    }
-  }
-  if (!in) throw std::runtime_error(path + ": header without end_header");
-  if (!binary_le) throw std::runtime_error(path + ": only binary_little_endian PLY is supported");
-  if (!have_vertex) throw std::runtime_error(path + ": no vertex element");
-  for (const char* n : {"x", "y", "z", "f_dc_0", "f_dc_1", "f_dc_2", "opacity", "scale_0",
-                        "scale_1", "scale_2", "rot_0", "rot_1", "rot_2", "rot_3"}) {
-    auto it = props.find(n);
-    if (it == props.end()) throw std::runtime_error(path + ": missing vertex property '" + n + "'");
-    if (it->second.type != "float" && it->second.type != "float32")
-      throw std::runtime_error(path + ": vertex property '" + std::string(n) + "' is not float");
-  }
+  const PlyHeader h = readPlyHeader(in, path);
+  const size_t count = h.count, stride = h.stride;
+  const std::map<std::string, PlyProp>& props = h.props;
   // The header's count is checked against the bytes that follow it before anything is
   // allocated: a header promising 1e9 vertices must not become a bad_alloc.
   const std::streampos data_start = in.tellg();

@@ -105,6 +105,72 @@ std::vector<int> heldOutFrames(int n, int k, int max_eval) {
   return out;
 }
 
+// Refines a copy of the mode's Gaussians once per parameter set, writes and scores each.
+void scoreRefinements(const MapExperimentOptions& o, const std::vector<Gaussian>& gs,
+                      const std::vector<RefineView>& views, const std::vector<Mat3>& prior,
+                      const std::vector<std::string>& params, const std::string& dir,
+                      const std::vector<StampedPose>& traj, ModeScore* ms,
+                      MapExperimentResult* res) {
+  for (const std::string& p : params) {
+    MappingConfig rc = o.mapping;
+    rc.photometric_params = p;
+    RefinedScore rs;
+    rs.params = p;
+    std::vector<Gaussian> refined = gs;
+    rs.refine = refinePhotometric(&refined, views, rc, prior.empty() ? nullptr : &prior);
+    std::string rdir;
+    if (!dir.empty()) {
+      rdir = (fs::path(dir) / (params.size() == 1 ? "refined" : "refined_" + p)).string();
+      fs::create_directories(rdir);
+      writeGaussianPly((fs::path(rdir) / "map.ply").string(), refined);
+    }
+    rs.render =
+        renderAndScore(refined, o.dataset, traj, res->eval_frames, rc, rdir, &res->warnings);
+    ms->refined.push_back(std::move(rs));
+  }
+}
+
+// Scores one covariance mode's map: writes it, renders the held-out frames, refines it
+// photometrically and compares it with the true depth.
+ModeScore scoreMode(const MapExperimentOptions& o, const std::string& mode, const GaussianMap& map,
+                    const std::vector<StampedPose>& traj, const std::vector<RefineView>& views,
+                    const std::map<int, FrameTruth>& truth, const CameraModel& cam0,
+                    const std::vector<double>& d2, const std::vector<double>& e2,
+                    MapExperimentResult* res) {
+  ModeScore ms;
+  ms.mode = mode;
+  std::vector<Gaussian> gs = map.gaussians();
+  if (map.mode() == CovarianceMode::kIsotropic)
+    for (Gaussian& g : gs) g.scale = Vec3::Constant(res->isotropic_scale_m);
+  ms.gaussians = gs.size();
+  const std::string dir = o.out_dir.empty() ? "" : (fs::path(o.out_dir) / ms.mode).string();
+  if (!dir.empty()) {
+    fs::create_directories(dir);
+    writeGaussianPly((fs::path(dir) / "map.ply").string(), gs);
+  }
+  ms.render = renderAndScore(gs, o.dataset, traj, res->eval_frames, o.mapping, dir, &res->warnings);
+  if (o.mapping.photometric_iters > 0 && !views.empty()) {
+    // The means' prior: the propagated covariance (uncertainty), the drawn spheres (baselines).
+    std::vector<Mat3> prior;
+    if (map.mode() == CovarianceMode::kUncertainty) prior = map.meanCovariances();
+    std::vector<std::string> params = o.refine_params;
+    if (params.empty()) params.push_back(o.mapping.photometric_params);
+    scoreRefinements(o, gs, views, prior, params, dir, traj, &ms, res);
+  }
+  if (res->has_truth) {
+    ms.surface = surfaceError(map, truth, cam0);
+    if (map.mode() == CovarianceMode::kUncertainty) {
+      ms.coverage = coverageFromSquaredDistances(d2);
+    } else if (map.mode() == CovarianceMode::kIsotropic) {
+      // The spheres read as covariances: sigma = their fixed scale.
+      std::vector<double> iso = e2;
+      for (double& x : iso) x /= res->isotropic_scale_m * res->isotropic_scale_m;
+      ms.coverage = coverageFromSquaredDistances(iso);
+    }
+  }
+  return ms;
+}
+
 }  // namespace
 
 MapExperimentResult runMapExperiment(const MapExperimentOptions& o) {
@@ -173,54 +239,7 @@ MapExperimentResult runMapExperiment(const MapExperimentOptions& o) {
         std::max(o.mapping.footprint_k * footprints[footprints.size() / 2], o.mapping.min_scale_m);
   }
   for (size_t i = 0; i < maps.size(); ++i) {
-    ModeScore ms;
-    ms.mode = o.modes[i];
-    std::vector<Gaussian> gs = maps[i].gaussians();
-    if (maps[i].mode() == CovarianceMode::kIsotropic)
-      for (Gaussian& g : gs) g.scale = Vec3::Constant(res.isotropic_scale_m);
-    ms.gaussians = gs.size();
-    const std::string dir = o.out_dir.empty() ? "" : (fs::path(o.out_dir) / ms.mode).string();
-    if (!dir.empty()) {
-      fs::create_directories(dir);
-      writeGaussianPly((fs::path(dir) / "map.ply").string(), gs);
-    }
-    ms.render = renderAndScore(gs, o.dataset, traj, res.eval_frames, o.mapping, dir, &res.warnings);
-    if (o.mapping.photometric_iters > 0 && !views.empty()) {
-      // The means' prior: the propagated covariance (uncertainty), the drawn spheres (baselines).
-      std::vector<Mat3> prior;
-      if (maps[i].mode() == CovarianceMode::kUncertainty) prior = maps[i].meanCovariances();
-      std::vector<std::string> params = o.refine_params;
-      if (params.empty()) params.push_back(o.mapping.photometric_params);
-      for (const std::string& p : params) {
-        MappingConfig rc = o.mapping;
-        rc.photometric_params = p;
-        RefinedScore rs;
-        rs.params = p;
-        std::vector<Gaussian> refined = gs;
-        rs.refine = refinePhotometric(&refined, views, rc, prior.empty() ? nullptr : &prior);
-        std::string rdir;
-        if (!dir.empty()) {
-          rdir = (fs::path(dir) / (params.size() == 1 ? "refined" : "refined_" + p)).string();
-          fs::create_directories(rdir);
-          writeGaussianPly((fs::path(rdir) / "map.ply").string(), refined);
-        }
-        rs.render =
-            renderAndScore(refined, o.dataset, traj, res.eval_frames, rc, rdir, &res.warnings);
-        ms.refined.push_back(std::move(rs));
-      }
-    }
-    if (res.has_truth) {
-      ms.surface = surfaceError(maps[i], truth, cam0);
-      if (maps[i].mode() == CovarianceMode::kUncertainty) {
-        ms.coverage = coverageFromSquaredDistances(d2);
-      } else if (maps[i].mode() == CovarianceMode::kIsotropic) {
-        // The spheres read as covariances: sigma = their fixed scale.
-        std::vector<double> iso = e2;
-        for (double& x : iso) x /= res.isotropic_scale_m * res.isotropic_scale_m;
-        ms.coverage = coverageFromSquaredDistances(iso);
-      }
-    }
-    res.modes.push_back(ms);
+    res.modes.push_back(scoreMode(o, o.modes[i], maps[i], traj, views, truth, cam0, d2, e2, &res));
   }
   return res;
 }

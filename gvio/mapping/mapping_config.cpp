@@ -4,8 +4,9 @@
 
 namespace gvio {
 
-void bindMappingConfig(ConfigSchema& s, MappingConfig* c, const std::string& prefix) {
-  const std::string p = prefix.empty() ? "" : prefix + ".";
+namespace {
+
+void bindGaussianInitAndRender(ConfigSchema& s, MappingConfig* c, const std::string& p) {
   s.add(p + "enabled", &c->enabled, "build the uncertainty-aware Gaussian map (map.ply)");
   s.addChoice(p + "matcher", &c->matcher, {"dense", "searaft"},
               "dense stereo matcher per keyframe (gated by the front-end's verifier)");
@@ -25,8 +26,7 @@ void bindMappingConfig(ConfigSchema& s, MappingConfig* c, const std::string& pre
   s.add(p + "max_depth_m", &c->max_depth_m, "farthest kept point (left camera z, m)",
         Range::above(0));
   s.add(p + "sigma_obs_px2", &c->sigma_obs_px2,
-        "Sigma_obs of eq. 12 (px^2); negative = frontend.covariance.sigma_obs_px2",
-        Range::any());
+        "Sigma_obs of eq. 12 (px^2); negative = frontend.covariance.sigma_obs_px2", Range::any());
   s.add(p + "lambda_px2", &c->lambda_px2,
         "lambda of Sigma_pro = Sigma_obs + lambda sigma_hat^2 I (px^2); negative = front-end's",
         Range::any());
@@ -35,10 +35,8 @@ void bindMappingConfig(ConfigSchema& s, MappingConfig* c, const std::string& pre
   s.add(p + "max_sigma_m", &c->max_sigma_m, "drop points whose largest std deviation exceeds this",
         Range::above(0));
   s.add(p + "max_rel_sigma", &c->max_rel_sigma,
-        "drop points whose largest sigma / depth exceeds this",
-        Range::above(0));
-  s.add(p + "max_condition", &c->max_condition,
-        "drop points whose H condition number exceeds this",
+        "drop points whose largest sigma / depth exceeds this", Range::above(0));
+  s.add(p + "max_condition", &c->max_condition, "drop points whose H condition number exceeds this",
         Range::atLeast(1));
   s.addChoice(p + "covariance_mode", &c->covariance_mode, {"uncertainty", "isotropic", "footprint"},
               "Gaussian shape: propagated covariance, fixed spheres, or footprint spheres");
@@ -47,20 +45,15 @@ void bindMappingConfig(ConfigSchema& s, MappingConfig* c, const std::string& pre
   s.add(p + "footprint_k", &c->footprint_k,
         "adds (k * stride * z / f)^2 I to the covariance (the sample's surface patch)",
         Range::atLeast(0));
-  s.add(p + "min_scale_m", &c->min_scale_m, "smallest Gaussian scale (m)",
-        Range::above(0));
-  s.add(p + "max_scale_m", &c->max_scale_m, "largest Gaussian scale (m)",
-        Range::above(0));
+  s.add(p + "min_scale_m", &c->min_scale_m, "smallest Gaussian scale (m)", Range::above(0));
+  s.add(p + "max_scale_m", &c->max_scale_m, "largest Gaussian scale (m)", Range::above(0));
   s.add(p + "opacity_max", &c->opacity_max, "opacity of a fully confident Gaussian",
         Range::between(0, 1));
-  s.add(p + "opacity_min", &c->opacity_min, "lowest opacity",
-        Range::between(0, 1));
-  s.add(p + "voxel_m", &c->voxel_m, "voxel size of the fusion hash (m)",
-        Range::above(0));
+  s.add(p + "opacity_min", &c->opacity_min, "lowest opacity", Range::between(0, 1));
+  s.add(p + "voxel_m", &c->voxel_m, "voxel size of the fusion hash (m)", Range::above(0));
   s.add(p + "max_gaussians", &c->max_gaussians, "map size cap (least informative dropped first)",
         Range::atLeast(1));
-  s.add(p + "tile_px", &c->tile_px, "renderer tile side (px)",
-        Range::between(1, 1024));
+  s.add(p + "tile_px", &c->tile_px, "renderer tile side (px)", Range::between(1, 1024));
   s.add(p + "dilation_px2", &c->dilation_px2, "low-pass variance added to each 2D covariance",
         Range::atLeast(0));
   s.add(p + "min_alpha", &c->min_alpha, "splat contributions below this alpha are skipped",
@@ -74,6 +67,9 @@ void bindMappingConfig(ConfigSchema& s, MappingConfig* c, const std::string& pre
         Range::atLeast(0));
   s.add(p + "render_threads", &c->render_threads, "renderer threads (tiles are independent)",
         Range::between(0, 1024));
+}
+
+void bindPhotometricRefinement(ConfigSchema& s, MappingConfig* c, const std::string& p) {
   s.add(p + "photometric_iters", &c->photometric_iters,
         "photometric refinement against the keyframe images: Adam steps, one keyframe each "
         "(0 = off; gvio run: once, at the end)",
@@ -82,11 +78,9 @@ void bindMappingConfig(ConfigSchema& s, MappingConfig* c, const std::string& pre
               "photometric refinement fits: appearance (intensities, opacities), means (+ means "
               "under their covariance prior), all (+ scales, rotations)");
   s.add(p + "photometric_lr_colour", &c->photometric_lr_colour,
-        "photometric refinement: Adam step size of the intensities",
-        Range::above(0));
+        "photometric refinement: Adam step size of the intensities", Range::above(0));
   s.add(p + "photometric_lr_opacity", &c->photometric_lr_opacity,
-        "photometric refinement: Adam step size of the opacity logits",
-        Range::above(0));
+        "photometric refinement: Adam step size of the opacity logits", Range::above(0));
   s.addChoice(p + "photometric_mean_space", &c->photometric_mean_space, {"metric", "whitened"},
               "photometric refinement: means stepped in metres, or as offsets whitened by their "
               "propagated covariance");
@@ -94,11 +88,9 @@ void bindMappingConfig(ConfigSchema& s, MappingConfig* c, const std::string& pre
         "photometric refinement: Adam step of the means (metric: m; whitened: standard deviations)",
         Range::above(0));
   s.add(p + "photometric_lr_scale", &c->photometric_lr_scale,
-        "photometric refinement: Adam step size of the log scales",
-        Range::above(0));
+        "photometric refinement: Adam step size of the log scales", Range::above(0));
   s.add(p + "photometric_lr_rotation", &c->photometric_lr_rotation,
-        "photometric refinement: Adam step size of the rotation increments (rad)",
-        Range::above(0));
+        "photometric refinement: Adam step size of the rotation increments (rad)", Range::above(0));
   s.add(p + "photometric_mean_prior", &c->photometric_mean_prior,
         "photometric refinement: weight lambda of the Mahalanobis prior on the means (sigma_I^2)",
         Range::atLeast(0));
@@ -115,6 +107,14 @@ void bindMappingConfig(ConfigSchema& s, MappingConfig* c, const std::string& pre
   s.add(p + "photometric_image_scale", &c->photometric_image_scale,
         "gvio run: the kept keyframe images are resized by this factor, (0, 1]",
         Range::above(0, 1));
+}
+
+}  // namespace
+
+void bindMappingConfig(ConfigSchema& s, MappingConfig* c, const std::string& prefix) {
+  const std::string p = prefix.empty() ? "" : prefix + ".";
+  bindGaussianInitAndRender(s, c, p);
+  bindPhotometricRefinement(s, c, p);
 }
 
 namespace {
@@ -135,11 +135,13 @@ void validateMappingConfig(const MappingConfig& c) {
   require(c.photometric_iters >= 0, "photometric_iters", ">= 0", c.photometric_iters);
   if (c.photometric_params != "appearance" && c.photometric_params != "means" &&
       c.photometric_params != "all")
-    throw std::invalid_argument("mapping.photometric_params: expected appearance, means or all, got '" +
-                                c.photometric_params + "'");
+    throw std::invalid_argument(
+        "mapping.photometric_params: expected appearance, means or all, got '" +
+        c.photometric_params + "'");
   if (c.photometric_mean_space != "whitened" && c.photometric_mean_space != "metric")
-    throw std::invalid_argument("mapping.photometric_mean_space: expected whitened or metric, got '" +
-                                c.photometric_mean_space + "'");
+    throw std::invalid_argument(
+        "mapping.photometric_mean_space: expected whitened or metric, got '" +
+        c.photometric_mean_space + "'");
   if (c.photometric_mean_prior_cov != "propagated" && c.photometric_mean_prior_cov != "footprint")
     throw std::invalid_argument(
         "mapping.photometric_mean_prior_cov: expected propagated or footprint, got '" +

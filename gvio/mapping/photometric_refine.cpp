@@ -44,6 +44,46 @@ MeanState initMeans(const std::vector<Gaussian>& gs, const std::vector<Mat3>* pr
   return s;
 }
 
+// One Adam step on Gaussian i's mean (through z, mean = mean_0 + L z), with the prior's pull
+// towards mean_0 (weight prior_w) and the optional gate on |z|^2.
+void stepMean(size_t i, const Vec3& d_mean, double prior_w, double gate, bool metric, int it,
+              Adam* adam_z, MeanState* state, Gaussian* gaussian) {
+  MeanState& ms = *state;
+  Gaussian& g = *gaussian;
+  if (metric) {
+    // Adam on the mean (m); the prior's gradient is 2 lambda / N_px Sigma_0^-1 (mean -
+    // mean_0) = 2 lambda / N_px L^-T z.
+    const auto Lt = ms.L[i].transpose().triangularView<Eigen::Upper>();
+    const Vec3 gm = d_mean + 2.0 * prior_w * Vec3(Lt.solve(ms.z[i]));
+    Vec3 d = g.mean - ms.mean0[i];
+    for (int k = 0; k < 3; ++k) adam_z->step(3 * i + k, gm(k), it, &d(k));
+    ms.z[i] = ms.L[i].triangularView<Eigen::Lower>().solve(d);
+  } else {
+    // dL/dz = L^T dL/dmean + 2 lambda / N_px z.
+    const Vec3 gz = ms.L[i].transpose() * d_mean + 2.0 * prior_w * ms.z[i];
+    for (int k = 0; k < 3; ++k) adam_z->step(3 * i + k, gz(k), it, &ms.z[i](k));
+  }
+  const double d2 = ms.z[i].squaredNorm();
+  if (gate > 0.0 && d2 > gate) ms.z[i] *= std::sqrt(gate / d2);
+  g.mean = ms.mean0[i] + ms.L[i] * ms.z[i];
+}
+
+// One Adam step on Gaussian i's log-scales (clamped to [log_min, log_max]) and rotation.
+void stepShape(size_t i, const Mat3& d_cov, double log_min, double log_max, int it, Adam* adam_l,
+               Adam* adam_r, Gaussian* gaussian) {
+  Gaussian& g = *gaussian;
+  Vec3 d_log_scale, d_theta;
+  covarianceGradientToScaleRotation(g.scale, g.rotation, d_cov, &d_log_scale, &d_theta);
+  Vec3 step = Vec3::Zero();
+  for (int k = 0; k < 3; ++k) {
+    double l = std::log(g.scale(k));
+    adam_l->step(3 * i + k, d_log_scale(k), it, &l);
+    g.scale(k) = std::exp(std::clamp(l, log_min, log_max));
+    adam_r->step(3 * i + k, d_theta(k), it, &step(k));
+  }
+  g.rotation = (g.rotation * so3::expQuat(step)).normalized();
+}
+
 }  // namespace
 
 RefineStats refinePhotometric(std::vector<Gaussian>* gaussians,
@@ -96,37 +136,9 @@ RefineStats refinePhotometric(std::vector<Gaussian>* gaussians,
       const float dc = shDcFromIntensity(c[i]);
       g.f_dc = {dc, dc, dc};
       g.opacity = sigmoid(x[i]);
-      if (means && !ms.L[i].isZero()) {
-        if (metric) {
-          // Adam on the mean (m); the prior's gradient is 2 lambda / N_px Sigma_0^-1 (mean -
-          // mean_0) = 2 lambda / N_px L^-T z.
-          const auto Lt = ms.L[i].transpose().triangularView<Eigen::Upper>();
-          const Vec3 gm = grads.d_mean[i] + 2.0 * prior_w * Vec3(Lt.solve(ms.z[i]));
-          Vec3 d = g.mean - ms.mean0[i];
-          for (int k = 0; k < 3; ++k) adam_z.step(3 * i + k, gm(k), it, &d(k));
-          ms.z[i] = ms.L[i].triangularView<Eigen::Lower>().solve(d);
-        } else {
-          // dL/dz = L^T dL/dmean + 2 lambda / N_px z.
-          const Vec3 gz = ms.L[i].transpose() * grads.d_mean[i] + 2.0 * prior_w * ms.z[i];
-          for (int k = 0; k < 3; ++k) adam_z.step(3 * i + k, gz(k), it, &ms.z[i](k));
-        }
-        const double d2 = ms.z[i].squaredNorm();
-        if (gate > 0.0 && d2 > gate) ms.z[i] *= std::sqrt(gate / d2);
-        g.mean = ms.mean0[i] + ms.L[i] * ms.z[i];
-      }
-      if (shape) {
-        Vec3 d_log_scale, d_theta;
-        covarianceGradientToScaleRotation(g.scale, g.rotation, grads.d_cov[i], &d_log_scale,
-                                          &d_theta);
-        Vec3 step = Vec3::Zero();
-        for (int k = 0; k < 3; ++k) {
-          double l = std::log(g.scale(k));
-          adam_l.step(3 * i + k, d_log_scale(k), it, &l);
-          g.scale(k) = std::exp(std::clamp(l, log_min, log_max));
-          adam_r.step(3 * i + k, d_theta(k), it, &step(k));
-        }
-        g.rotation = (g.rotation * so3::expQuat(step)).normalized();
-      }
+      if (means && !ms.L[i].isZero())
+        stepMean(i, grads.d_mean[i], prior_w, gate, metric, it, &adam_z, &ms, &g);
+      if (shape) stepShape(i, grads.d_cov[i], log_min, log_max, it, &adam_l, &adam_r, &g);
     }
     total_ms +=
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();

@@ -5,27 +5,9 @@
 #include <Eigen/SVD>
 #include <cmath>
 
-namespace gvio {
+#include "gvio/core/triangulation.hpp"
 
-bool triangulateDlt(const SE3& T_c1_c0, const Vec3& z_l, const Vec3& z_r, Vec3* p_c0) {
-  // Each view gives z x (P X) = 0 (three rows of rank two); scaling the bearings to unit
-  // length keeps both views' rows on the same scale.
-  Eigen::Matrix<double, 3, 4> P0 = Eigen::Matrix<double, 3, 4>::Zero();
-  P0.leftCols<3>().setIdentity();
-  Eigen::Matrix<double, 3, 4> P1;
-  P1.leftCols<3>() = T_c1_c0.rotation();
-  P1.col(3) = T_c1_c0.translation();
-  Eigen::Matrix<double, 6, 4> A;
-  A.topRows<3>() = so3::hat(z_l.normalized()) * P0;
-  A.bottomRows<3>() = so3::hat(z_r.normalized()) * P1;
-  const Eigen::JacobiSVD<Eigen::Matrix<double, 6, 4>> svd(A, Eigen::ComputeFullV);
-  const Eigen::Vector4d X = svd.matrixV().col(3);
-  if (std::abs(X(3)) < 1e-12) return false;
-  const Vec3 p = X.head<3>() / X(3);
-  if (!p.allFinite() || p.dot(z_l) <= 0.0 || (T_c1_c0 * p).dot(z_r) <= 0.0) return false;
-  *p_c0 = p;
-  return true;
-}
+namespace gvio {
 
 bool stereoPointInformation(const StereoCalibration& calib, const Vec3& p_c0, const Mat2& sigma_obs,
                             const Mat2& sigma_pro, Mat3* H) {
@@ -78,17 +60,22 @@ TriangulationStatus triangulateStereo(const StereoCalibration& calib, const Vec2
   Vec3 z_l, z_r;
   if (!calib.camera(0).unproject(uv_l, &z_l) || !calib.camera(1).unproject(uv_r, &z_r))
     return TriangulationStatus::kNoBearing;
-  Vec3 p;
-  if (!triangulateDlt(calib.T_c1_c0(), z_l, z_r, &p)) return TriangulationStatus::kDltFailed;
+  // The shared two-ray midpoint (gvio/core/triangulation.hpp) starts the refinement; a point
+  // behind either camera is refused.
+  double s0 = 0.0, s1 = 0.0;
+  const SE3 T_c0_c1 = calib.T_c1_c0().inverse();
+  if (!closestRayPoints(T_c0_c1, z_l, z_r, &s0, &s1) || !(s0 > 0.0) || !(s1 > 0.0))
+    return TriangulationStatus::kRaysFailed;
+  Vec3 p = 0.5 * (s0 * z_l + (T_c0_c1.translation() + s1 * (T_c0_c1.so3() * z_r)));
   const Mat2 info_l = sigma_obs.inverse(), info_r = sigma_pro.inverse();
   if (limits.refine_iters > 0 &&
       !refinePoint(calib, uv_l, uv_r, info_l, info_r, limits.refine_iters, &p))
-    return TriangulationStatus::kDltFailed;
+    return TriangulationStatus::kRaysFailed;
   if (p.z() < limits.min_depth_m || p.z() > limits.max_depth_m)
     return TriangulationStatus::kDepthRange;
   Mat3 H;
   if (!stereoPointInformation(calib, p, sigma_obs, sigma_pro, &H))
-    return TriangulationStatus::kDltFailed;
+    return TriangulationStatus::kRaysFailed;
   const Eigen::SelfAdjointEigenSolver<Mat3> eig(H);
   const Vec3 ev = eig.eigenvalues();  // ascending
   if (!(ev(0) > 0.0) || ev(2) / ev(0) > limits.max_condition)
@@ -112,7 +99,7 @@ void TriangulationCounts::add(TriangulationStatus s) {
     case TriangulationStatus::kNoBearing:
       ++no_bearing;
       break;
-    case TriangulationStatus::kDltFailed:
+    case TriangulationStatus::kRaysFailed:
       ++dlt_failed;
       break;
     case TriangulationStatus::kDepthRange:

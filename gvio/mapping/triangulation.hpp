@@ -1,9 +1,9 @@
 #pragma once
 // Stereo triangulation with propagated covariance (paper section "Uncertainty Propagation to
 // 3D Gaussian Mapping", eq. 12-13).
-//   DLT: the point in the left camera frame from the two bearings (linear, homogeneous).
+//   Start: the two-ray midpoint of gvio/core/triangulation.hpp (the one every module uses).
 //   Refinement: a few Gauss-Newton steps on the covariance-weighted reprojection error, so
-//   the estimate is the maximum-likelihood point whose covariance H^-1 describes (the DLT alone
+//   the estimate is the maximum-likelihood point whose covariance H^-1 describes (the midpoint
 //   weighs both views algebraically, which is not what eq. 12 assumes when Sigma_pro != Sigma_obs).
 //   Eq. 12: H = J_l^T Sigma_obs^-1 J_l + J_r^T Sigma_pro^-1 J_r, J the 2x3 projection
 //   Jacobians w.r.t. the point in the left frame (distortion included; the right one chained
@@ -12,11 +12,6 @@
 #include "gvio/core/lie.hpp"
 
 namespace gvio {
-
-// Linear (DLT) triangulation of unit (or any-length) bearings z_l in camera 0 and z_r in
-// camera 1, with p_c1 = T_c1_c0 * p_c0. Minimises |z x (P X)| stacked over both views (SVD).
-// False when the solution is at infinity or not in front of both cameras.
-bool triangulateDlt(const SE3& T_c1_c0, const Vec3& z_l, const Vec3& z_r, Vec3* p_c0);
 
 // Eq. 12 at p_c0. False if the point does not project into either camera model's domain.
 bool stereoPointInformation(const StereoCalibration& calib, const Vec3& p_c0, const Mat2& sigma_obs,
@@ -28,7 +23,7 @@ Mat3 worldCovariance(const Mat3& H_c, const Mat3& R_w_c);
 enum class TriangulationStatus : uint8_t {
   kOk = 0,
   kNoBearing,       // a pixel could not be unprojected
-  kDltFailed,       // parallel rays or behind a camera
+  kRaysFailed,       // parallel rays or behind a camera
   kDepthRange,      // z outside [min_depth, max_depth]
   kIllConditioned,  // H near singular, sigma too large (tiny parallax)
 };

@@ -20,18 +20,6 @@ bool projectStereo(const Vec3& p_c0, Vec2* uv_l, Vec2* uv_r) {
          rig().camera(1).project(rig().T_c1_c0() * p_c0, uv_r);
 }
 
-TEST(Triangulation, DltRecoversExactPoints) {
-  const SE3 T_c1_c0 = rig().T_c1_c0();
-  for (const Vec3& p : {Vec3(0.3, -0.2, 2.0), Vec3(-1.0, 0.5, 6.0), Vec3(0.0, 0.0, 0.5)}) {
-    Vec3 z_l = p.normalized(), z_r = (T_c1_c0 * p).normalized(), q;
-    ASSERT_TRUE(triangulateDlt(T_c1_c0, z_l, z_r, &q));
-    EXPECT_LT((q - p).norm(), 1e-9 * p.norm()) << p.transpose();
-  }
-  // Parallel rays (a point at infinity) are refused.
-  Vec3 q;
-  EXPECT_FALSE(triangulateDlt(T_c1_c0, Vec3(0, 0, 1), T_c1_c0.rotation() * Vec3(0, 0, 1), &q));
-}
-
 TEST(Triangulation, StereoFromExactPixelsThroughDistortion) {
   const Mat2 S = Mat2::Identity();
   TriangulationLimits lim;
@@ -137,7 +125,7 @@ TEST(Triangulation, DropsIllConditionedAndOutOfRange) {
   Vec2 uv_inf;
   ASSERT_TRUE(rig().camera(1).project(rig().T_c1_c0().rotation() * p, &uv_inf));
   EXPECT_EQ(triangulateStereo(rig(), uv_l, uv_inf + (uv_inf - uv_r), S, S, lim, &sp),
-            TriangulationStatus::kDltFailed);
+            TriangulationStatus::kRaysFailed);
   TriangulationCounts c;
   c.add(TriangulationStatus::kOk);
   c.add(TriangulationStatus::kIllConditioned);

@@ -244,8 +244,15 @@ TEST(Pipeline, HeavilyDegradedSequenceCompletesAndReportsStatus) {
   EXPECT_EQ(r.frames_with_pose + r.frames_lost, r.frames_processed);
   EXPECT_EQ(int(r.failure_reasons.size()), r.failures);
   for (const auto& p : r.trajectory) EXPECT_TRUE(p.T_w_b.translation().allFinite());
-  std::printf("degraded: %zu/%zu frames with pose, %d restarts, success=%d\n", r.frames_with_pose,
-              r.frames_total, r.failures, int(r.success));
+  const AteResult ate = ateOf(ds, r);
+  std::printf("degraded: %zu/%zu frames with pose, %d restarts, success=%d, ATE %.4f m\n",
+              r.frames_with_pose, r.frames_total, r.failures, int(r.success), ate.trans_m.rmse);
+  // What README and docs quote (151/161, no restart, measured in session 10), with room for
+  // small changes of the front-end: a run that loses tracking or drifts fails here.
+  EXPECT_TRUE(r.success);
+  EXPECT_GE(r.frames_with_pose, 140u);
+  EXPECT_EQ(r.failures, 0);
+  EXPECT_LT(ate.trans_m.rmse, 0.15);
 }
 
 // Issue #6: a textured body crosses in front of the still camera during the simulated 2 s

@@ -4,12 +4,12 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <condition_variable>
 #include <functional>
-#include <cmath>
+#include <memory>
 #include <mutex>
 #include <optional>
-#include <memory>
 #include <stdexcept>
 #include <thread>
 
@@ -27,7 +27,7 @@ struct BackendItem {
   FrameObservations obs;
   bool has_frame = false;
   FrontendStats frontend;  // the front-end's counts for this frame
-  StereoFrame images;  // only when mapping (cv::Mat shares the pixels, no copy)
+  StereoFrame images;      // only when mapping (cv::Mat shares the pixels, no copy)
 };
 
 // Integrates the gyro between two frame times with the current bias estimate: the rotation
@@ -299,8 +299,7 @@ void finishResult(RunResult& result, const PipelineConfig& pc, const Frontend& f
   result.timers.merge(pipeline_timers, "pipeline.");
   if (result.mapper) result.timers.merge(result.mapper->timers());
   result.dataset_warnings = reader.warnings();
-  result.wall_s =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+  result.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
   result.peak_memory_mib = peakMemoryMiB();
   const double ratio =
       result.frames_total ? double(result.frames_with_pose) / result.frames_total : 0.0;
@@ -390,6 +389,31 @@ struct FrameFeeder {
 
 }  // namespace
 
+namespace {
+
+// Reads events into the feeder until the frames are done, the stop flag or a back-end error.
+// An exception out of the reader (a corrupt image), the front-end or the back-end ends the
+// run: what was done is kept, marked partial, with the error (RunResult::error).
+void feedEvents(DatasetReader& source, FrameFeeder& feeder, BackendWorker& backend,
+                RunResult& result, const std::atomic<bool>* stop) {
+  DatasetEvent ev;
+  try {
+    while (result.frames_processed < result.frames_total && source.next(&ev)) {
+      if (stop && stop->load()) {
+        result.interrupted = true;
+        break;
+      }
+      feeder.onEvent(ev);
+      if (!backend.error().empty()) break;
+    }
+  } catch (const std::exception& e) {
+    result.error = e.what();
+    backend.fail(e.what());  // a front-end waiting for a bias must not wait for ever
+  }
+}
+
+}  // namespace
+
 RunResult Runner::run(DatasetReader& reader, const std::atomic<bool>* stop) {
   RunResult result;
   const auto t_start = std::chrono::steady_clock::now();
@@ -400,8 +424,8 @@ RunResult Runner::run(DatasetReader& reader, const std::atomic<bool>* stop) {
 
   Frontend frontend = makeFrontend();
   if (cfg_.mapping.enabled)
-    result.mapper = std::make_shared<GaussianMapper>(cfg_.mapping, cfg_.frontend, rig_.stereo,
-                                                     learned_stereo_);
+    result.mapper =
+        std::make_shared<GaussianMapper>(cfg_.mapping, cfg_.frontend, rig_.stereo, learned_stereo_);
   BackendWorker backend(cfg_, rig_, &result);
   BoundedQueue<BackendItem> queue(pc.queue_capacity);
   std::thread backend_thread;
@@ -440,22 +464,7 @@ RunResult Runner::run(DatasetReader& reader, const std::atomic<bool>* stop) {
   if (pc.prefetch_frames > 0)
     prefetch = std::make_unique<PrefetchReader>(reader, static_cast<size_t>(pc.prefetch_frames));
   DatasetReader& source = prefetch ? static_cast<DatasetReader&>(*prefetch) : reader;
-  // An exception out of the reader (a corrupt image), the front-end or the back-end ends the
-  // run: what was done is kept, marked partial, with the error (RunResult::error).
-  DatasetEvent ev;
-  try {
-    while (result.frames_processed < result.frames_total && source.next(&ev)) {
-      if (stop && stop->load()) {
-        result.interrupted = true;
-        break;
-      }
-      feeder.onEvent(ev);
-      if (!backend.error().empty()) break;
-    }
-  } catch (const std::exception& e) {
-    result.error = e.what();
-    backend.fail(e.what());  // a front-end waiting for a bias must not wait for ever
-  }
+  feedEvents(source, feeder, backend, result, stop);
   prefetch.reset();
   if (pc.threaded) {
     queue.close();

@@ -10,6 +10,7 @@
 
 #include "gvio/core/atomic_file.hpp"
 #include "gvio/eval/ate.hpp"
+#include "gvio/eval/svg_plot.hpp"
 #include "gvio/io/trajectory_io.hpp"
 #include "gvio/mapping/gaussian_ply.hpp"
 
@@ -306,20 +307,6 @@ std::string jsonSafe(const json& j) {
   return out;
 }
 
-std::string htmlEscape(const std::string& s) {
-  std::string o;
-  for (char c : s) {
-    if (c == '<')
-      o += "&lt;";
-    else if (c == '>')
-      o += "&gt;";
-    else if (c == '&')
-      o += "&amp;";
-    else
-      o += c;
-  }
-  return o;
-}
 
 }  // namespace
 
@@ -468,7 +455,7 @@ std::string renderHtmlReport(const json& data, const HtmlReportOptions& opt) {
       "<!doctype html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n"
       "<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n"
       "<title>gvio report: " +
-      htmlEscape(data.value("title", std::string("run"))) + "</title>\n<style>\n" +
+      xmlEscape(data.value("title", std::string("run"))) + "</title>\n<style>\n" +
       asset(opt, "report/report.css") +
       "\n</style>\n</head>\n<body>\n"
       "<div id=\"gvio-app\"></div>\n<script type=\"application/json\" id=\"gvio-data\">" +

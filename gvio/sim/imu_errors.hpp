@@ -15,7 +15,7 @@
 
 #include "gvio/core/lie.hpp"
 #include "gvio/core/time.hpp"
-#include "gvio/io/dataset.hpp"
+#include "gvio/core/measurements.hpp"
 
 namespace gvio::sim {
 

@@ -170,9 +170,9 @@ void writeFrame(const FrameContext& x, int k) {
   const TimeNs t0 = x.t0, frame_step = x.frame_step;
   const bool masks = x.masks;
   const int w = rig.stereo.camera(0).width(), h = rig.stereo.camera(0).height();
-  const std::vector<int> png = o.png_compression < 0
-                                   ? std::vector<int>{}
-                                   : std::vector<int>{cv::IMWRITE_PNG_COMPRESSION, o.png_compression};
+  const std::vector<int> png =
+      o.png_compression < 0 ? std::vector<int>{}
+                            : std::vector<int>{cv::IMWRITE_PNG_COMPRESSION, o.png_compression};
   cv::Mat rad, acc, depth, img;
   const TimeNs t_ns = t0 + k * frame_step;  // cam0's true exposure time (IMU clock)
   const double t = traj.toSec(t_ns);
@@ -336,6 +336,26 @@ void writeTruthCalibration(const fs::path& mav0, const SimOptions& o, const ImuE
   y << errors.yaml();
 }
 
+// Positions along the trajectory every 50 ms (past its end by 0.3 s), for keeping objects clear.
+std::vector<Vec3> samplePath(const SplineTrajectory& traj, double duration) {
+  std::vector<Vec3> path;
+  for (double t = 0.0; t <= duration + 0.3; t += 0.05) path.push_back(traj.pose(t).translation());
+  return path;
+}
+
+// cam0/cam1 data.csv: the stamp and image file name of each written frame.
+void writeFrameIndexes(const fs::path& mav0, const std::vector<int>& frames, TimeNs t0,
+                       TimeNs frame_step, TimeNs shift) {
+  for (int c = 0; c < 2; ++c) {
+    std::ofstream csv = openOut(mav0 / ("cam" + std::to_string(c)) / "data.csv");
+    csv << "#timestamp [ns],filename\n";
+    for (int k : frames) {
+      const std::string name = std::to_string(t0 + k * frame_step - shift);
+      csv << name << ',' << name << ".png\n";
+    }
+  }
+}
+
 }  // namespace
 
 SimSummary simulate(const SimOptions& o) {
@@ -349,8 +369,7 @@ SimSummary simulate(const SimOptions& o) {
   // 1. Motion, then a world that keeps objects off the path.
   double duration = o.duration_s;
   const SplineTrajectory traj = makeMotion(o, &duration);
-  std::vector<Vec3> path;
-  for (double t = 0.0; t <= duration + 0.3; t += 0.05) path.push_back(traj.pose(t).translation());
+  const std::vector<Vec3> path = samplePath(traj, duration);
   WorldOptions wo;
   wo.texel_m = o.texel_m;
   wo.fit_to_path = recorded;
@@ -396,7 +415,8 @@ SimSummary simulate(const SimOptions& o) {
   // The exposure loops run over every exposure index up to the last one written, in order,
   // sequentially before the frames are rendered.
   std::vector<double> frame_times(static_cast<size_t>(frames.back()) + 1);
-  for (int k = 0; k <= frames.back(); ++k) frame_times[static_cast<size_t>(k)] = traj.toSec(t0 + k * frame_step);
+  for (int k = 0; k <= frames.back(); ++k)
+    frame_times[static_cast<size_t>(k)] = traj.toSec(t0 + k * frame_step);
   deg.runAutoExposure(renderer, traj, rig.stereo, frame_times);
   const auto t_render = std::chrono::steady_clock::now();
   const FrameContext ctx{o,  traj,       deg,   renderer,           rig,  mav0,
@@ -405,14 +425,7 @@ SimSummary simulate(const SimOptions& o) {
   sum.render_seconds = secondsSince(t_render);
 
   // 4. Indexes and calibration last.
-  for (int c = 0; c < 2; ++c) {
-    std::ofstream csv = openOut(mav0 / ("cam" + std::to_string(c)) / "data.csv");
-    csv << "#timestamp [ns],filename\n";
-    for (int k : frames) {
-      const std::string name = std::to_string(t0 + k * frame_step - shift);
-      csv << name << ',' << name << ".png\n";
-    }
-  }
+  writeFrameIndexes(mav0, frames, t0, frame_step, shift);
   writeImuCsv(mav0 / "imu0" / "data.csv", imu.samples);
   writeEurocGroundTruth((mav0 / "state_groundtruth_estimate0" / "data.csv").string(), gt);
   writeStaticYamls(mav0, toldRig(rig, o));

@@ -347,6 +347,87 @@ void boxFaceHit(const Box& b, const V3f& o, const V3f& d, const V3f& inv_d, floa
   hit->axis = axis;
 }
 
+// Where the ray leaves the room (seen from inside), if before *best: updates *best and *hit.
+inline void roomExitHit(const Box& room, const V3f& o, const V3f& d, const V3f& inv_d, float* best,
+                        RayHit* hit) {
+  int axis = 0;
+  float t_exit = 1e30f;
+  for (int a = 0; a < 3; ++a) {
+    if (d[a] == 0.0f) continue;
+    const float ta = ((d[a] > 0 ? room.hi[a] : room.lo[a]) - o[a]) * inv_d[a];
+    if (ta < t_exit) {
+      t_exit = ta;
+      axis = a;
+    }
+  }
+  if (t_exit < *best) {
+    *best = t_exit;
+    const int face = 2 * axis + (d[axis] > 0 ? 1 : 0);
+    const V3f p = o + t_exit * d - room.lo;
+    hit->t = t_exit;
+    hit->surface = room.texture[face];
+    hit->shade = room.shade[face];
+    hit->u = axis == 0 ? p.y() : p.x();
+    hit->v = axis == 2 ? p.y() : p.z();
+    hit->cos_incidence = std::abs(d[axis]);
+    hit->axis = axis;
+  }
+}
+
+// Same on raw float[3] rays (intersectCandidates): the nearest exit face closer than *best.
+// Deliberately a second copy (duplicates reports it): the per-pixel candidate path starts and
+// compares differently from the V3f one, and the rendered images are compared byte for byte,
+// so the two are not merged.
+inline void roomExitHit(const Box& room, const float* o, const float* d, const float* inv,
+                        float* best, RayHit* hit) {
+  const float* lo = room.lo.data();
+  const float* hi = room.hi.data();
+  int axis = -1;
+  for (int a = 0; a < 3; ++a) {
+    if (d[a] == 0.0f) continue;
+    const float ta = ((d[a] > 0 ? hi[a] : lo[a]) - o[a]) * inv[a];
+    if (ta < *best) {
+      *best = ta;
+      axis = a;
+    }
+  }
+  if (axis >= 0) {
+    const int face = 2 * axis + (d[axis] > 0 ? 1 : 0);
+    const float p[3] = {o[0] + *best * d[0] - lo[0], o[1] + *best * d[1] - lo[1],
+                        o[2] + *best * d[2] - lo[2]};
+    hit->t = *best;
+    hit->surface = room.texture[face];
+    hit->shade = room.shade[face];
+    hit->u = axis == 0 ? p[1] : p[0];
+    hit->v = axis == 2 ? p[1] : p[2];
+    hit->cos_incidence = std::abs(d[axis]);
+    hit->axis = axis;
+  }
+}
+
+// The hit on the entry face (normal along `axis`) of candidate box b at distance t.
+inline void candidateFaceHit(const Box& b, const float* o, const float* d, float t, int axis,
+                             RayHit* hit) {
+  const float *bo = o, *bd = d;
+  float ol[3], dl[3];
+  if (b.rotated) {
+    b.toLocal(o, d, ol, dl);
+    bo = ol;
+    bd = dl;
+  }
+  const int face = 2 * axis + (bd[axis] > 0 ? 0 : 1);
+  const float* lo = b.lo.data();
+  const float p[3] = {bo[0] + t * bd[0] - lo[0], bo[1] + t * bd[1] - lo[1],
+                      bo[2] + t * bd[2] - lo[2]};
+  hit->t = t;
+  hit->surface = b.texture[face];
+  hit->shade = b.shade[face];
+  hit->u = axis == 0 ? p[1] : p[0];
+  hit->v = axis == 2 ? p[1] : p[2];
+  hit->cos_incidence = std::abs(bd[axis]);
+  hit->axis = axis;
+}
+
 }  // namespace
 
 RayHit World::intersect(const V3f& o, const V3f& d, float t_max,
@@ -354,30 +435,7 @@ RayHit World::intersect(const V3f& o, const V3f& d, float t_max,
   RayHit hit;
   float best = t_max;
   const V3f inv_d = d.cwiseInverse();
-  if (has_room) {  // exit through the room's inner faces
-    int axis = 0;
-    float t_exit = 1e30f;
-    for (int a = 0; a < 3; ++a) {
-      if (d[a] == 0.0f) continue;
-      const float ta = ((d[a] > 0 ? room.hi[a] : room.lo[a]) - o[a]) * inv_d[a];
-      if (ta < t_exit) {
-        t_exit = ta;
-        axis = a;
-      }
-    }
-    if (t_exit < best) {
-      best = t_exit;
-      const int face = 2 * axis + (d[axis] > 0 ? 1 : 0);
-      const V3f p = o + t_exit * d - room.lo;
-      hit.t = t_exit;
-      hit.surface = room.texture[face];
-      hit.shade = room.shade[face];
-      hit.u = axis == 0 ? p.y() : p.x();
-      hit.v = axis == 2 ? p.y() : p.z();
-      hit.cos_incidence = std::abs(d[axis]);
-      hit.axis = axis;
-    }
-  }
+  if (has_room) roomExitHit(room, o, d, inv_d, &best, &hit);  // the room's inner faces
   if (has_ground && d.z() < 0.0f) {
     const float t = (ground_z - o.z()) * inv_d.z();
     if (t > 0.0f && t < best) {
@@ -440,31 +498,7 @@ RayHit World::intersectCandidates(const float* o, const float* d, const Box* con
   RayHit hit;
   float best = 1e4f;
   const float inv[3] = {1.0f / d[0], 1.0f / d[1], 1.0f / d[2]};
-  if (has_room) {
-    const float* lo = room.lo.data();
-    const float* hi = room.hi.data();
-    int axis = -1;
-    for (int a = 0; a < 3; ++a) {
-      if (d[a] == 0.0f) continue;
-      const float ta = ((d[a] > 0 ? hi[a] : lo[a]) - o[a]) * inv[a];
-      if (ta < best) {
-        best = ta;
-        axis = a;
-      }
-    }
-    if (axis >= 0) {
-      const int face = 2 * axis + (d[axis] > 0 ? 1 : 0);
-      const float p[3] = {o[0] + best * d[0] - lo[0], o[1] + best * d[1] - lo[1],
-                          o[2] + best * d[2] - lo[2]};
-      hit.t = best;
-      hit.surface = room.texture[face];
-      hit.shade = room.shade[face];
-      hit.u = axis == 0 ? p[1] : p[0];
-      hit.v = axis == 2 ? p[1] : p[2];
-      hit.cos_incidence = std::abs(d[axis]);
-      hit.axis = axis;
-    }
-  }
+  if (has_room) roomExitHit(room, o, d, inv, &best, &hit);
   if (has_ground && d[2] < 0.0f) {
     const float t = (ground_z - o[2]) * inv[2];
     if (t > 0.0f && t < best) {
@@ -512,26 +546,7 @@ RayHit World::intersectCandidates(const float* o, const float* d, const Box* con
       best_axis = axis;
     }
   }
-  if (best_box) {
-    const float *bo = o, *bd = d;
-    float ol[3], dl[3];
-    if (best_box->rotated) {
-      best_box->toLocal(o, d, ol, dl);
-      bo = ol;
-      bd = dl;
-    }
-    const int face = 2 * best_axis + (bd[best_axis] > 0 ? 0 : 1);
-    const float* lo = best_box->lo.data();
-    const float p[3] = {bo[0] + best * bd[0] - lo[0], bo[1] + best * bd[1] - lo[1],
-                        bo[2] + best * bd[2] - lo[2]};
-    hit.t = best;
-    hit.surface = best_box->texture[face];
-    hit.shade = best_box->shade[face];
-    hit.u = best_axis == 0 ? p[1] : p[0];
-    hit.v = best_axis == 2 ? p[1] : p[2];
-    hit.cos_incidence = std::abs(bd[best_axis]);
-    hit.axis = best_axis;
-  }
+  if (best_box) candidateFaceHit(*best_box, o, d, best, best_axis, &hit);
   return hit;
 }
 

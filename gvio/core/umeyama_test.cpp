@@ -1,4 +1,7 @@
-#include "gvio/eval/umeyama.hpp"
+// GCC 12 reports a false -Warray-bounds inside Eigen::umeyama (AVX loads of a 3-vector),
+// located in GCC's own avxintrin.h, so it is silenced for this file, before any include.
+#pragma GCC diagnostic ignored "-Warray-bounds"
+#include "gvio/core/umeyama.hpp"
 
 #include <gtest/gtest.h>
 
@@ -57,6 +60,7 @@ TEST(Umeyama, AgreesWithEigensImplementationOnNoisyData) {
   for (int i = 0; i < dst.cols(); ++i) dst.col(i) += Vec3(noise(rng), noise(rng), noise(rng));
   for (bool with_scale : {true, false}) {
     const Sim3Transform T = umeyamaAlignment(src, dst, with_scale);
+    // Eigen's own umeyama is the reference (GCC 12's -Warray-bounds in it: see the top).
     const Mat4 E = Eigen::umeyama(src, dst, with_scale);
     EXPECT_LT((T.matrix() - E).norm(), 1e-10) << with_scale;
   }

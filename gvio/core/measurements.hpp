@@ -1,6 +1,8 @@
 #pragma once
-// The front-end's output, the back-end's visual input: per frame, every tracked feature with
-// its left (and optional right) pixel observation and their 2x2 covariances (px^2).
+// Plain measurement types shared by the modules (no OpenCV): an IMU sample (the readers'
+// output, the preintegrator's input) and the front-end's per-frame observations (the
+// back-end's visual input): every tracked feature with its left (and optional right) pixel
+// observation and their 2x2 covariances (px^2).
 // Paper eq. 1-3 and 8: KLT observations carry Sigma_obs; learned/dense right matches carry
 // Sigma_pro = Sigma_obs + lambda * sigma_hat^2 * I.
 #include <cstdint>
@@ -10,6 +12,18 @@
 #include "gvio/core/time.hpp"
 
 namespace gvio {
+
+struct ImuSample {
+  TimeNs t = 0;
+  Vec3 gyro = Vec3::Zero();   // rad/s, IMU frame
+  Vec3 accel = Vec3::Zero();  // m/s^2 specific force, IMU frame
+};
+
+// False for IMU values no sensor produces (|w| > 1000 rad/s, |a| > 10000 m/s^2): readers
+// skip such samples with a warning, like NaN ones.
+inline bool imuPlausible(const Vec3& gyro, const Vec3& accel) {
+  return gyro.allFinite() && accel.allFinite() && gyro.norm() <= 1e3 && accel.norm() <= 1e4;
+}
 
 // Where the right-image observation came from.
 enum class StereoSource : uint8_t {
@@ -21,8 +35,8 @@ enum class StereoSource : uint8_t {
 };
 
 struct FeatureObservation {
-  int64_t id = -1;         // stable across frames while tracked
-  int track_length = 1;    // frames this feature has been tracked in the left stream
+  int64_t id = -1;       // stable across frames while tracked
+  int track_length = 1;  // frames this feature has been tracked in the left stream
   Vec2 uv_left = Vec2::Zero();
   Mat2 cov_left = Mat2::Identity();
   bool has_right = false;

@@ -1,7 +1,10 @@
 #pragma once
 // Least-squares similarity between two point sets (Umeyama, "Least-squares estimation of
-// transformation parameters between two point patterns", TPAMI 1991).
+// transformation parameters between two point patterns", TPAMI 1991). The one alignment of
+// gvio: the evaluation's SE(3)/Sim(3) alignment (gvio/eval/ate.cpp) and the back-end
+// initializer's rigid frame-to-frame motion (alignPoints, gvio/backend/initializer.cpp).
 #include <Eigen/Core>
+#include <vector>
 
 #include "gvio/core/lie.hpp"
 
@@ -28,5 +31,10 @@ struct Sim3Transform {
 // set with no spread.
 Sim3Transform umeyamaAlignment(const Eigen::Matrix3Xd& src, const Eigen::Matrix3Xd& dst,
                                bool with_scale);
+// The same with a weight w_i >= 0 per pair (sum_i w_i || ... ||^2; the means, variance and
+// cross-covariance weighted). Throws as above, also for a weight count that differs or a zero
+// total weight.
+Sim3Transform umeyamaAlignment(const std::vector<Vec3>& src, const std::vector<Vec3>& dst,
+                               const std::vector<double>& w, bool with_scale);
 
 }  // namespace gvio

@@ -1,6 +1,7 @@
 #pragma once
-// Test/bench helper: a simulated stereo-inertial run without images. The trajectory and the
-// IMU come from gvio/sim (C2 spline, exact IMU with EuRoC noise); landmarks are random points
+// Test/bench helper (gvio::testing; production targets cannot include it): a simulated
+// stereo-inertial run without images. The trajectory and the IMU come from gvio/sim (C2
+// spline, exact IMU with EuRoC noise); landmarks are random points
 // on the walls, floor and ceiling of a room, observed through eurocRig() when in view, with
 // Gaussian pixel noise (FeatureObservation.cov = sigma^2 I).
 #include <algorithm>
@@ -11,7 +12,7 @@
 #include "gvio/backend/estimator.hpp"
 #include "gvio/backend/initializer.hpp"
 #include "gvio/core/calibration.hpp"
-#include "gvio/frontend/observations.hpp"
+#include "gvio/core/measurements.hpp"
 #include "gvio/sim/imu_synth.hpp"
 #include "gvio/sim/rng.hpp"
 #include "gvio/sim/trajectory.hpp"
@@ -49,8 +50,8 @@ inline SimRun simulate(const SimOptions& o) {
   const sim::Aabb box{Vec3(-2.0, -2.0, 0.8), Vec3(2.0, 2.0, 2.2)};
   run.traj = sim::makeTrajectory(o.motion, o.seed, o.duration_s, box, o.standstill_s);
   const TimeNs t_end = secToNs(o.duration_s);
-  run.imu = sim::synthesizeImu(run.traj, 0, t_end + secToNs(0.05), run.rig.imu.rate_hz,
-                               run.rig.imu, o.imu_noise_free, o.seed);
+  run.imu = sim::synthesizeImu(run.traj, 0, t_end + secToNs(0.05), run.rig.imu.rate_hz, run.rig.imu,
+                               o.imu_noise_free, o.seed);
   sim::Rng rng = sim::Rng::derive(o.seed, 77);
   // Room [-5, 5] x [-5, 5] x [0, 3.5]: points on the six faces.
   const Vec3 lo(-5.0, -5.0, 0.0), hi(5.0, 5.0, 3.5);
@@ -140,14 +141,16 @@ std::vector<State> runEstimator(const SimRun& run, Estimator* est, F&& on_frame,
   int n = 0;
   for (const auto& f : run.frames) {
     if (max_frames >= 0 && n++ >= max_frames) break;
-    while (i < run.imu.samples.size() && run.imu.samples[i].t <= f.t) est->addImu(run.imu.samples[i++]);
+    while (i < run.imu.samples.size() && run.imu.samples[i].t <= f.t)
+      est->addImu(run.imu.samples[i++]);
     out.push_back(est->addFrame(f));
     on_frame(out.back());
   }
   return out;
 }
 inline std::vector<State> runEstimator(const SimRun& run, Estimator* est, int max_frames = -1) {
-  return runEstimator(run, est, [](const State&) {}, max_frames);
+  return runEstimator(
+      run, est, [](const State&) {}, max_frames);
 }
 
 struct AteResult {
