@@ -20,6 +20,7 @@
 
 #include "apps/commands.hpp"
 #include "gvio/core/atomic_file.hpp"
+#include "gvio/io/image_io.hpp"
 #include "gvio/learned/npy.hpp"
 #include "gvio/learned/searaft_flow.hpp"
 #include "gvio/learned/torch_runtime.hpp"
@@ -37,8 +38,11 @@ struct FlowRequest {
 
 int runFlow(const FlowRequest& q) {
   namespace fs = std::filesystem;
-  const cv::Mat a = cv::imread(q.image1, cv::IMREAD_UNCHANGED);
-  const cv::Mat b = cv::imread(q.image2, cv::IMREAD_UNCHANGED);
+  auto read = [](const std::string& p) {
+    return imageFileSupported(p) ? cv::imread(p, cv::IMREAD_UNCHANGED) : cv::Mat();
+  };
+  const cv::Mat a = read(q.image1);
+  const cv::Mat b = read(q.image2);
   for (const auto& [img, path] : {std::pair{a, q.image1}, std::pair{b, q.image2}})
     if (img.empty()) {
       std::fprintf(stderr, "gvio flow: cannot read image '%s'\n", path.c_str());

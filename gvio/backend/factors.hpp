@@ -133,6 +133,8 @@ class StereoReprojectionFactor final : public ceres::SizedCostFunction<2, 1> {
 // StereoReprojectionFactor with the time offset td as a second parameter (1) and, with
 // `right_offset`, the right camera's trigger delay dtr as a third: the host's (left) bearing
 // at f_h - td fdot_h, its right observation at z - (td + dtr) zdot (ReprojectionTdFactor).
+// (Its members repeat ReprojectionTdFactor's, as the duplicates tool notes: the same
+// observation data, for the host's own right camera: other parameter blocks and Jacobians.)
 class StereoReprojectionTdFactor final : public ceres::CostFunction {
  public:
   StereoReprojectionTdFactor(const CameraModel* camera_right, const SE3& T_c1_c0,

@@ -289,6 +289,8 @@ void FourSeasonsReader::readGroundTruth() {
   gt_file_ = f.string();
 }
 
+// The time merge of EurocReader::next (IMU samples up to each frame, then the frame); only the
+// frame loading differs, so the few shared lines are left in both readers.
 bool FourSeasonsReader::next(DatasetEvent* event) {
   while (true) {
     const bool frames_left = next_frame_ < frames_.size();

@@ -1,5 +1,8 @@
 #include "gvio/io/image_io.hpp"
 
+#include <algorithm>
+#include <fstream>
+#include <initializer_list>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
@@ -51,7 +54,28 @@ cv::Mat toGray8(const cv::Mat& image) {
   return gray.data == image.data ? gray.clone() : gray;
 }
 
+bool imageFormatSupported(const unsigned char* h, size_t n) {
+  auto starts = [&](std::initializer_list<unsigned char> m) {
+    return n >= m.size() && std::equal(m.begin(), m.end(), h);
+  };
+  return starts({0x89, 'P', 'N', 'G', 0x0d, 0x0a, 0x1a, 0x0a}) ||  // PNG
+         starts({0xff, 0xd8, 0xff}) ||                               // JPEG
+         starts({'I', 'I', 0x2a, 0x00}) || starts({'M', 'M', 0x00, 0x2a}) ||  // TIFF
+         starts({'B', 'M'}) ||                                       // BMP
+         (n >= 2 && h[0] == 'P' && h[1] >= '2' && h[1] <= '6');     // PGM/PPM (P2-P6)
+}
+
+const char* supportedImageFormats() { return "PNG, JPEG, TIFF, BMP or PGM/PPM"; }
+
+bool imageFileSupported(const std::string& path) {
+  unsigned char head[8] = {0};
+  std::ifstream in(path, std::ios::binary);
+  in.read(reinterpret_cast<char*>(head), sizeof(head));
+  return imageFormatSupported(head, static_cast<size_t>(in.gcount()));
+}
+
 cv::Mat readGray8(const std::string& path) {
+  if (!imageFileSupported(path)) return cv::Mat();
   const cv::Mat raw = cv::imread(path, cv::IMREAD_UNCHANGED);
   if (raw.empty()) return cv::Mat();
   return toGray8(raw);

@@ -12,8 +12,20 @@ namespace gvio {
 // 1, 3, 4.
 cv::Mat toGray8(const cv::Mat& image);
 
+// The image formats gvio decodes, by their leading bytes: PNG, JPEG, TIFF, BMP and binary or
+// ASCII PGM/PPM. OpenCV's imread/imdecode would also hand any other bytes to every decoder it
+// was built with (Debian's: GDAL, GDCM for DICOM, OpenJPEG, ...), some of which abort the
+// process on malformed input (found by fuzz_image: a file with "DICM" at byte 128 makes GDCM
+// fail an assert()); gvio never offers them anything else.
+bool imageFormatSupported(const unsigned char* head, size_t size);
+const char* supportedImageFormats();  // "PNG, JPEG, TIFF, BMP or PGM/PPM"
+// imageFormatSupported on the file's first bytes (false when it cannot be read). Every
+// cv::imread in gvio is behind it.
+bool imageFileSupported(const std::string& path);
+
 // Reads `path` (cv::IMREAD_UNCHANGED, so 16-bit data is not silently truncated by OpenCV)
-// and converts it with toGray8. Returns an empty Mat when the file cannot be decoded.
+// and converts it with toGray8. Returns an empty Mat when the file cannot be decoded or is not
+// in one of the supported formats.
 cv::Mat readGray8(const std::string& path);
 
 }  // namespace gvio

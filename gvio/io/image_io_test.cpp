@@ -2,7 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <initializer_list>
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <vector>
 
 namespace gvio {
 namespace {
@@ -37,6 +40,40 @@ TEST(ImageIo, EightBitGrayIsCopiedNotAliased) {
 TEST(ImageIo, RejectsFloatImagesAndMissingFiles) {
   EXPECT_THROW(toGray8(cv::Mat(2, 2, CV_32FC1, cv::Scalar(0.5))), std::runtime_error);
   EXPECT_TRUE(readGray8("/nonexistent/x.png").empty());
+}
+
+TEST(ImageIo, OnlyTheSupportedFormatsReachTheDecoders) {
+  auto ok = [](std::initializer_list<unsigned char> b) {
+    const std::vector<unsigned char> v(b);
+    return imageFormatSupported(v.data(), v.size());
+  };
+  EXPECT_TRUE(ok({0x89, 'P', 'N', 'G', 0x0d, 0x0a, 0x1a, 0x0a}));
+  EXPECT_TRUE(ok({0xff, 0xd8, 0xff, 0xe0}));
+  EXPECT_TRUE(ok({'I', 'I', 0x2a, 0x00}));
+  EXPECT_TRUE(ok({'M', 'M', 0x00, 0x2a}));
+  EXPECT_TRUE(ok({'B', 'M', 0, 0}));
+  EXPECT_TRUE(ok({'P', '5', '\n'}));
+  EXPECT_FALSE(ok({0x89, 'P', 'N', 'G', 0x0d, 0x0a, 0x00, 0x2d}));  // a broken PNG signature
+  EXPECT_FALSE(ok({0x00, 0x00, 0x00, 0x0c, 'j', 'P', ' ', ' '}));   // JPEG 2000
+  EXPECT_FALSE(ok({'P', '7'}));
+  EXPECT_FALSE(ok({}));
+  // fuzz_image's find: a broken PNG signature and "DICM" at byte 128 sent imread to GDCM,
+  // which failed an assert() and aborted the process. Now it is simply not an image.
+  const std::string dicm =
+      std::string(GVIO_SOURCE_DIR) + "/fuzz/regressions/image/gdcm-dicm-assert.png";
+  EXPECT_FALSE(imageFileSupported(dicm));
+  EXPECT_TRUE(readGray8(dicm).empty());
+  // A real PNG, and the same image as JPEG and as BMP, still decode.
+  const std::string png = std::string(GVIO_SHARED_DIR) +
+                          "/fixtures/euroc/V1_01_static95/mav0/cam0/data/1403715277862142976.png";
+  const cv::Mat img = readGray8(png);
+  ASSERT_EQ(img.size(), cv::Size(752, 480));
+  const std::string dir = ::testing::TempDir();
+  for (const char* ext : {".jpg", ".bmp", ".tif", ".pgm"}) {
+    const std::string f = dir + "/gvio_image_io" + ext;
+    ASSERT_TRUE(cv::imwrite(f, img)) << ext;
+    EXPECT_EQ(readGray8(f).size(), img.size()) << ext;
+  }
 }
 
 }  // namespace

@@ -147,6 +147,11 @@ std::string imageRecordProblem(const rosbag::MessageInstance& m, bool compressed
 cv::Mat decodeCompressed(const sensor_msgs::CompressedImage& m, std::string* why) {
   const cv::Mat buf(1, static_cast<int>(m.data.size()), CV_8UC1,
                     const_cast<uint8_t*>(m.data.data()));
+  if (!imageFormatSupported(m.data.data(), m.data.size())) {
+    *why = "compressed image (format '" + m.format + "') is not " +
+           supportedImageFormats();
+    return cv::Mat();
+  }
   cv::Mat raw;
   try {
     raw = cv::imdecode(buf, cv::IMREAD_UNCHANGED);

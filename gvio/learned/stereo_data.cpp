@@ -8,6 +8,7 @@
 #include <stdexcept>
 
 #include "gvio/io/euroc_reader.hpp"
+#include "gvio/io/image_io.hpp"
 #include "gvio/sim/truth.hpp"
 
 namespace gvio::searaft {
@@ -176,8 +177,10 @@ void StereoDataset::load(size_t seq, size_t frame, cv::Mat* left, cv::Mat* right
   const Seq& s = seqs_.at(seq);
   const std::string name = std::to_string(s.stamps.at(frame));
   const fs::path m = s.mav0;
-  *left = cv::imread((m / "cam0" / "data" / (name + ".png")).string(), cv::IMREAD_GRAYSCALE);
-  *right = cv::imread((m / "cam1" / "data" / (name + ".png")).string(), cv::IMREAD_GRAYSCALE);
+  const std::string lp = (m / "cam0" / "data" / (name + ".png")).string();
+  const std::string rp = (m / "cam1" / "data" / (name + ".png")).string();
+  *left = imageFileSupported(lp) ? cv::imread(lp, cv::IMREAD_GRAYSCALE) : cv::Mat();
+  *right = imageFileSupported(rp) ? cv::imread(rp, cv::IMREAD_GRAYSCALE) : cv::Mat();
   if (left->empty() || right->empty())
     throw std::runtime_error((m / "cam0" / "data" / (name + ".png")).string() +
                              ": cannot read the stereo pair");

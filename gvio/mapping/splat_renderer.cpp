@@ -160,6 +160,9 @@ struct Contribution {
 // centre and the conic [a b; b c].
 constexpr int kScreenGrads = 5;
 
+// The forward pass of compositeTile again (the duplicates tool pairs them), recording each
+// splat's contribution for the backward pass: compositeTile, the plain rendering path, does
+// not pay for the record.
 double lossTile(const std::vector<Splat>& splats, const std::vector<uint32_t>& list, int tx, int ty,
                 const MappingConfig& cfg, const cv::Mat& target, double norm, RenderResult* out,
                 double* d_c, double* d_o, double* d_screen) {

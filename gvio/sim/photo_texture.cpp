@@ -10,6 +10,7 @@
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
 
+#include "gvio/io/image_io.hpp"
 #include "gvio/sim/rng.hpp"
 #include "gvio/sim/world.hpp"
 
@@ -76,6 +77,9 @@ std::vector<std::string> listPhotos(const std::string& dir) {
 }
 
 Texture photoTexture(const std::string& path) {
+  if (!imageFileSupported(path))
+    throw std::runtime_error(path + ": not a " + std::string(supportedImageFormats()) +
+                             " image (--textures)");
   const cv::Mat img = cv::imread(path, cv::IMREAD_GRAYSCALE);
   if (img.empty()) throw std::runtime_error(path + ": cannot decode the image (--textures)");
   cv::Mat level;
