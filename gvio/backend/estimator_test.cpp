@@ -17,6 +17,22 @@ using backend_test::SimOptions;
 using backend_test::SimRun;
 
 // Iteration-limited (no wall-time limit), so results do not depend on the machine's load.
+// The first valid state after initialization, the truth at its time, and the angle (rad)
+// between their gravity directions in the body frame (the roll/pitch error).
+struct FirstPose {
+  State est, truth;
+  double tilt = 0.0;
+};
+FirstPose firstPose(const SimRun& run, const std::vector<State>& states) {
+  FirstPose f;
+  f.est = *std::find_if(states.begin(), states.end(), [](const State& s) { return s.valid; });
+  f.truth = backend_test::trueState(run, f.est.t);
+  const Vec3 g_est = f.est.T_w_b.rotation().transpose() * Vec3::UnitZ();
+  const Vec3 g_true = f.truth.T_w_b.rotation().transpose() * Vec3::UnitZ();
+  f.tilt = std::acos(std::min(1.0, g_est.dot(g_true)));
+  return f;
+}
+
 BackendConfig testConfig() {
   BackendConfig cfg;
   cfg.max_solver_time_s = 100.0;
@@ -112,12 +128,7 @@ TEST(Estimator, StandstillStartInitializesWithinOneSecond) {
   EXPECT_EQ(est.stats().init_method, "standstill");
   EXPECT_LE(est.stats().init_data_s, 1.0);
   // Roll/pitch from gravity (the accel bias tilts it by ~|b_a|/g) and gyro bias from the mean.
-  const State first =
-      *std::find_if(states.begin(), states.end(), [](const State& s) { return s.valid; });
-  const State truth = backend_test::trueState(run, first.t);
-  const Vec3 g_est = first.T_w_b.rotation().transpose() * Vec3::UnitZ();
-  const Vec3 g_true = truth.T_w_b.rotation().transpose() * Vec3::UnitZ();
-  const double tilt = std::acos(std::min(1.0, g_est.dot(g_true)));
+  const auto [first, truth, tilt] = firstPose(run, states);
   std::printf("standstill init at %.3f s: tilt err %.4f rad, bg err %.2e (true |bg| %.2e)\n",
               nsToSec(est.stats().init_time), tilt, (first.b_g - truth.b_g).norm(),
               truth.b_g.norm());
@@ -139,12 +150,7 @@ TEST(Estimator, MovingStartInitializesWithinOneSecond) {
   ASSERT_TRUE(est.initialized());
   EXPECT_EQ(est.stats().init_method, "moving");
   EXPECT_LE(est.stats().init_data_s, 1.0);
-  const State first =
-      *std::find_if(states.begin(), states.end(), [](const State& s) { return s.valid; });
-  const State truth = backend_test::trueState(run, first.t);
-  const Vec3 g_est = first.T_w_b.rotation().transpose() * Vec3::UnitZ();
-  const Vec3 g_true = truth.T_w_b.rotation().transpose() * Vec3::UnitZ();
-  const double tilt = std::acos(std::min(1.0, g_est.dot(g_true)));
+  const auto [first, truth, tilt] = firstPose(run, states);
   // Velocity in the body frame (the world yaw is arbitrary).
   const Vec3 v_err = first.T_w_b.rotation().transpose() * first.v_w -
                      truth.T_w_b.rotation().transpose() * truth.v_w;

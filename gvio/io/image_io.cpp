@@ -76,6 +76,9 @@ bool imageFileSupported(const std::string& path) {
 
 cv::Mat readGray8(const std::string& path) {
   if (!imageFileSupported(path)) return cv::Mat();
+  // (A truncated JPEG whose markers ask to skip tens of kB costs libjpeg's file source ~70 ms
+  // of re-reading the file's end; decoding from memory would avoid it but makes every PNG
+  // 1.5-2x slower to decode, so the file path stays. Found by fuzz_image, session 10.)
   const cv::Mat raw = cv::imread(path, cv::IMREAD_UNCHANGED);
   if (raw.empty()) return cv::Mat();
   return toGray8(raw);

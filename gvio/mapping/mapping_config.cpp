@@ -2,6 +2,8 @@
 
 #include <stdexcept>
 
+// The configuration keys as a table: one s.add(key, &field, doc, range) per parameter. The
+// duplicates tool pairs these lines by shape with the other modules' tables; they are data.
 namespace gvio {
 
 namespace {

@@ -1,5 +1,7 @@
 #include "gvio/pipeline/system_config.hpp"
 
+// The configuration keys as a table: one s.add(key, &field, doc, range) per parameter. The
+// duplicates tool pairs these lines by shape with the other modules' tables; they are data.
 namespace gvio {
 
 void bindSystemConfig(ConfigSchema& s, SystemConfig* c) {
