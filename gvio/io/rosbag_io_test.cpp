@@ -271,6 +271,8 @@ TEST(Rosbag, EncodingsMono8Rgb8Mono16AndUnsupported) {
   fs::remove_all(dir);
 }
 
+// Like the test above, each bad-input case writes its own small bag and reads it to the error:
+// the setup lines repeat (the duplicates tool pairs them) so that each case reads on its own.
 TEST(Rosbag, ImageSizeMustMatchCalibration) {
   REQUIRE_ROSBAG();
   const fs::path dir = tempDir("size");

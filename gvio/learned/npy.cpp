@@ -1,9 +1,31 @@
 #include "gvio/learned/npy.hpp"
 
+#include <cctype>
+#include <cstdint>
 #include <fstream>
-#include <regex>
+#include <limits>
 
 namespace gvio {
+
+namespace {
+
+// Where the value of 'key' starts in the header dict ({'descr': '<f4', ...}), spaces skipped;
+// npos when the key or its ':' is missing.
+size_t valueOf(const std::string& h, const std::string& key) {
+  const size_t k = h.find("'" + key + "'");
+  if (k == std::string::npos) return std::string::npos;
+  size_t i = k + key.size() + 2;
+  auto skip = [&] {
+    while (i < h.size() && std::isspace(static_cast<unsigned char>(h[i]))) ++i;
+  };
+  skip();
+  if (i >= h.size() || h[i] != ':') return std::string::npos;
+  ++i;
+  skip();
+  return i < h.size() ? i : std::string::npos;
+}
+
+}  // namespace
 
 int64_t NpyArray::numel() const {
   int64_t n = 1;
@@ -33,24 +55,48 @@ NpyArray readNpy(const std::string& path) {
   if (hstart + hlen > all.size()) throw bad("truncated header");
   const std::string header(all.begin() + static_cast<long>(hstart),
                            all.begin() + static_cast<long>(hstart + hlen));
-  std::smatch m;
   NpyArray a;
-  if (!std::regex_search(header, m, std::regex("'descr'\\s*:\\s*'([^']+)'"))) throw bad("no descr");
-  a.descr = m[1];
-  if (a.descr != "<f4" && a.descr != "|u1") throw bad("dtype " + a.descr + " not supported (<f4, |u1)");
-  if (std::regex_search(header, m, std::regex("'fortran_order'\\s*:\\s*True")))
+  const size_t d = valueOf(header, "descr");
+  const size_t d_end = d == std::string::npos ? d : header.find('\'', d + 1);
+  if (d == std::string::npos || header[d] != '\'' || d_end == std::string::npos || d_end == d + 1)
+    throw bad("no descr");
+  a.descr = header.substr(d + 1, d_end - d - 1);
+  if (a.descr != "<f4" && a.descr != "|u1")
+    throw bad("dtype " + a.descr + " not supported (<f4, |u1)");
+  const size_t f = valueOf(header, "fortran_order");
+  if (f != std::string::npos && header.compare(f, 4, "True") == 0)
     throw bad("Fortran order not supported");
-  if (!std::regex_search(header, m, std::regex("'shape'\\s*:\\s*\\(([^)]*)\\)"))) throw bad("no shape");
-  const std::string dims = m[1];
-  static const std::regex kNum("[0-9]+");
-  std::sregex_iterator it(dims.begin(), dims.end(), kNum), end;
-  for (; it != end; ++it) a.shape.push_back(std::stoll(it->str()));
+  const size_t s = valueOf(header, "shape");
+  const size_t s_end = s == std::string::npos ? s : header.find(')', s);
+  if (s == std::string::npos || header[s] != '(' || s_end == std::string::npos)
+    throw bad("no shape");
+  // Every run of digits is a dimension; the element count must fit the file (checked below)
+  // and never overflow on the way.
   const size_t esize = a.descr == "<f4" ? 4 : 1;
-  const size_t need = static_cast<size_t>(a.numel()) * esize;
   const size_t dstart = hstart + hlen;
-  if (all.size() - dstart < need)
-    throw bad("data holds " + std::to_string(all.size() - dstart) + " bytes, shape needs " +
-              std::to_string(need));
+  const uint64_t max_numel = (all.size() - dstart) / esize;
+  uint64_t numel = 1;
+  for (size_t i = s + 1; i < s_end;) {
+    if (!std::isdigit(static_cast<unsigned char>(header[i]))) {
+      ++i;
+      continue;
+    }
+    uint64_t v = 0;
+    for (; i < s_end && std::isdigit(static_cast<unsigned char>(header[i])); ++i) {
+      v = v * 10 + static_cast<uint64_t>(header[i] - '0');
+      if (v > static_cast<uint64_t>(std::numeric_limits<int64_t>::max() / 10))
+        throw bad("shape dimension too large");
+    }
+    a.shape.push_back(static_cast<int64_t>(v));
+    if (v != 0 && numel > (max_numel + 1) / v + 1)
+      numel = max_numel + 1;  // saturate: too big
+    else
+      numel = std::min<uint64_t>(numel * v, max_numel + 1);
+  }
+  if (numel > max_numel)
+    throw bad("data holds " + std::to_string(all.size() - dstart) +
+              " bytes, less than the shape needs (" + std::to_string(esize) + " bytes each)");
+  const size_t need = static_cast<size_t>(numel) * esize;
   a.bytes.assign(all.begin() + static_cast<long>(dstart),
                  all.begin() + static_cast<long>(dstart + need));
   return a;

@@ -158,5 +158,45 @@ TEST(Npy, Float32RoundTripAndErrors) {
   EXPECT_THROW(readNpy(path), NpyError);
 }
 
+TEST(Npy, HeaderFieldsAndShapesThatDoNotFitAreErrors) {
+  const std::string path = ::testing::TempDir() + "/gvio_npy_header.npy";
+  auto withHeader = [&](const std::string& dict, size_t data_bytes) {
+    std::string h = dict;
+    h.append((64 - (10 + h.size() + 1) % 64) % 64, ' ');
+    h.push_back('\n');
+    std::ofstream out(path, std::ios::binary);
+    const char magic[8] = {'\x93', 'N', 'U', 'M', 'P', 'Y', 1, 0};
+    out.write(magic, 8);
+    const uint16_t n = static_cast<uint16_t>(h.size());
+    out.put(static_cast<char>(n & 0xff)).put(static_cast<char>(n >> 8));
+    out << h << std::string(data_bytes, '\0');
+  };
+  auto error = [&] {
+    try {
+      readNpy(path);
+    } catch (const NpyError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  withHeader("{'descr': '<f4', 'fortran_order': False, 'shape': (2, 3), }", 24);
+  EXPECT_EQ(readNpy(path).shape, (std::vector<int64_t>{2, 3}));
+  // Dimensions whose product overflows int64 (found as a class by reading the parser): an
+  // error naming the data size, never a wrapped element count.
+  withHeader("{'descr': '<f4', 'fortran_order': False, 'shape': (4294967296, 4294967296), }", 24);
+  EXPECT_NE(error().find("less than the shape needs"), std::string::npos) << error();
+  withHeader("{'descr': '<f4', 'shape': (99999999999999999999, 1), }", 24);
+  EXPECT_NE(error().find("dimension too large"), std::string::npos) << error();
+  withHeader("{'descr': '<f4', 'fortran_order': True, 'shape': (6,), }", 24);
+  EXPECT_NE(error().find("Fortran"), std::string::npos) << error();
+  withHeader("{'descr': '', 'shape': (6,), }", 24);
+  EXPECT_NE(error().find("no descr"), std::string::npos) << error();
+  withHeader("{'descr': '<f4', 'shape' (6,), }", 24);
+  EXPECT_NE(error().find("no shape"), std::string::npos) << error();
+  withHeader("{'descr': '<f8', 'shape': (3,), }", 24);
+  EXPECT_NE(error().find("not supported"), std::string::npos) << error();
+  std::remove(path.c_str());
+}
+
 }  // namespace
 }  // namespace gvio

@@ -91,6 +91,8 @@ TEST(PhotometricRefine, GradientsMatchNumericDifferentiation) {
 // dL/dmean (world) and, through covarianceGradientToScaleRotation, dL/dlog(scale) and dL/dtheta
 // (R <- R exp(theta)) against central differences of the rendered MSE, on a distorted camera
 // (so that the projection Jacobian's own dependence on the mean is exercised).
+// The same smooth-composite setup as the appearance gradient test above (the duplicates tool
+// pairs them), with a distorted camera and the geometry gradients switched on.
 TEST(PhotometricRefine, GeometryGradientsMatchNumericDifferentiation) {
   const PinholeRadtan cam(80, 60, {60.0, 55.0, 39.5, 29.5}, {-0.28, 0.07, 2e-4, -3e-4});
   MappingConfig cfg;

@@ -522,6 +522,8 @@ TEST(Pipeline, MapRefinementInRunRaisesKeyframePsnr) {
   fs::remove_all(out);
 }
 
+// The same 6 s room and mapping setup as above (the duplicates tool pairs them): each mapping
+// test states its whole configuration.
 TEST(Pipeline, BadMappingConfigurationIsNamed) {
   sim::SimOptions o;
   o.seed = 5;
