@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "gvio/core/atomic_file.hpp"
+#include "gvio/core/install_dir.hpp"
 #include "gvio/io/dataset_open.hpp"
 #include "gvio/report/html_report.hpp"
 
@@ -42,10 +43,10 @@ std::unique_ptr<DatasetReader> openDataset(const std::string& path, const Datase
 namespace {
 // <prefix>/share/gvio/<sub> beside an installed binary (<prefix>/bin/gvio), else "".
 std::string installedDataDir(const char* sub) {
+  const std::string share = installedShareDir();
+  if (share.empty()) return "";
   std::error_code ec;
-  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
-  if (ec) return "";
-  const fs::path d = exe.parent_path().parent_path() / "share" / "gvio" / sub;
+  const fs::path d = fs::path(share) / sub;
   return fs::is_directory(d, ec) ? d.string() : "";
 }
 }  // namespace

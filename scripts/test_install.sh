@@ -26,6 +26,9 @@ cmake --build "$tmp/example" -j 2 > "$tmp/build.log" 2>&1 || { cat "$tmp/build.l
 (cd "$tmp" && "$tmp/prefix/bin/gvio" sim --out "$tmp/seq" --seed 3 --duration 6 > "$tmp/sim.log" 2>&1) || { cat "$tmp/sim.log"; fail "installed gvio sim failed"; }
 out=$(cd "$tmp" && "$tmp/example/run_pipeline" "$tmp/seq") || fail "run_pipeline exited $?: $out"
 echo "$out"
+# `gvio run` of the installed binary takes its preset from share/gvio/configs.
+(cd "$tmp" && "$tmp/prefix/bin/gvio" run --dataset "$tmp/seq" --out "$tmp/run" --quiet > "$tmp/run.log" 2>&1) || { cat "$tmp/run.log"; fail "installed gvio run failed"; }
+grep -q "preset: $tmp/prefix/share/gvio/configs/" "$tmp/run.log" || { cat "$tmp/run.log"; fail "the installed gvio did not use its installed presets"; }
 echo "$out" | grep -Eq '^frames with a pose: [0-9]+ of [0-9]+$' || fail "no pose count"
 ate=$(echo "$out" | sed -n 's/^ATE RMSE: \([0-9.]*\) m$/\1/p')
 [ -n "$ate" ] || fail "no ATE"

@@ -153,10 +153,10 @@ class Estimator {
   void createLandmarks(FrameState* f);
   // Bounds of one solve: the configured ones (solve()), or tighter for the marginalization
   // check (converge_fully: tolerances near zero). Passed down, so cfg_ stays as configured.
-  struct SolveLimits {
-    int max_iterations = 8;
-    double max_time_s = 0.3;
-    bool converge_fully = false;
+  struct SolveLimits {  // no defaults of its own: they are the configuration's
+    int max_iterations;
+    double max_time_s;
+    bool converge_fully;
   };
   void solve();
   void solve(const SolveLimits& lim);

@@ -163,10 +163,7 @@ void Estimator::dropFrame(size_t index) {
 // (the prior's gradient replaces exactly the removed factors' gradient). Re-solves before and
 // after; records the largest pose shift in stats_.marg_max_shift.
 void Estimator::checkMarginalization() {
-  SolveLimits tight;
-  tight.max_iterations = 50;
-  tight.max_time_s = 10.0;
-  tight.converge_fully = true;
+  const SolveLimits tight{50, 10.0, true};
   solve(tight);
   std::unordered_map<const FrameState*, std::array<double, 7>> before;
   for (const auto& w : window_) before[w.get()] = w->pose;

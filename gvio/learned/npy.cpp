@@ -88,10 +88,8 @@ NpyArray readNpy(const std::string& path) {
         throw bad("shape dimension too large");
     }
     a.shape.push_back(static_cast<int64_t>(v));
-    if (v != 0 && numel > (max_numel + 1) / v + 1)
-      numel = max_numel + 1;  // saturate: too big
-    else
-      numel = std::min<uint64_t>(numel * v, max_numel + 1);
+    // numel <= max_numel + 1 throughout, so numel * v cannot overflow when it is <= max_numel.
+    numel = v != 0 && numel > max_numel / v ? max_numel + 1 : numel * v;
   }
   if (numel > max_numel)
     throw bad("data holds " + std::to_string(all.size() - dstart) +

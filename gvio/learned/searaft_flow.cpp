@@ -8,11 +8,12 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
-#include <filesystem>
 #include <fstream>
 #include <limits>
 #include <stdexcept>
 #include <thread>
+
+#include "gvio/core/install_dir.hpp"
 
 namespace gvio::searaft {
 
@@ -72,10 +73,8 @@ std::string resolveWeightsPath(const std::string& path) {
   if (std::ifstream(in_repo).good()) return in_repo;
 #endif
   // An installed gvio (cmake --install): <prefix>/bin/gvio, <prefix>/share/gvio/models/...
-  std::error_code ec;
-  const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
-  if (!ec) {
-    const std::string installed = (exe.parent_path().parent_path() / "share/gvio" / path).string();
+  if (const std::string share = installedShareDir(); !share.empty()) {
+    const std::string installed = share + "/" + path;
     if (std::ifstream(installed).good()) return installed;
   }
   return path;

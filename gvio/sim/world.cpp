@@ -348,36 +348,7 @@ void boxFaceHit(const Box& b, const V3f& o, const V3f& d, const V3f& inv_d, floa
 }
 
 // Where the ray leaves the room (seen from inside), if before *best: updates *best and *hit.
-inline void roomExitHit(const Box& room, const V3f& o, const V3f& d, const V3f& inv_d, float* best,
-                        RayHit* hit) {
-  int axis = 0;
-  float t_exit = 1e30f;
-  for (int a = 0; a < 3; ++a) {
-    if (d[a] == 0.0f) continue;
-    const float ta = ((d[a] > 0 ? room.hi[a] : room.lo[a]) - o[a]) * inv_d[a];
-    if (ta < t_exit) {
-      t_exit = ta;
-      axis = a;
-    }
-  }
-  if (t_exit < *best) {
-    *best = t_exit;
-    const int face = 2 * axis + (d[axis] > 0 ? 1 : 0);
-    const V3f p = o + t_exit * d - room.lo;
-    hit->t = t_exit;
-    hit->surface = room.texture[face];
-    hit->shade = room.shade[face];
-    hit->u = axis == 0 ? p.y() : p.x();
-    hit->v = axis == 2 ? p.y() : p.z();
-    hit->cos_incidence = std::abs(d[axis]);
-    hit->axis = axis;
-  }
-}
-
-// Same on raw float[3] rays (intersectCandidates): the nearest exit face closer than *best.
-// Deliberately a second copy (duplicates reports it): the per-pixel candidate path starts and
-// compares differently from the V3f one, and the rendered images are compared byte for byte,
-// so the two are not merged.
+// One version for both intersect() (V3f rays, through .data()) and intersectCandidates().
 inline void roomExitHit(const Box& room, const float* o, const float* d, const float* inv,
                         float* best, RayHit* hit) {
   const float* lo = room.lo.data();
@@ -435,7 +406,7 @@ RayHit World::intersect(const V3f& o, const V3f& d, float t_max,
   RayHit hit;
   float best = t_max;
   const V3f inv_d = d.cwiseInverse();
-  if (has_room) roomExitHit(room, o, d, inv_d, &best, &hit);  // the room's inner faces
+  if (has_room) roomExitHit(room, o.data(), d.data(), inv_d.data(), &best, &hit);
   if (has_ground && d.z() < 0.0f) {
     const float t = (ground_z - o.z()) * inv_d.z();
     if (t > 0.0f && t < best) {
