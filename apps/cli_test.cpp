@@ -125,6 +125,27 @@ TEST_F(Cli, UsageErrorsExitWithTheDocumentedCode1) {
   EXPECT_EQ(gvio("demo --duration -5").code, 1);
 }
 
+// `gvio ros` before it reaches a ROS master: its configuration (the ros.* keys beside the
+// others), bad arguments as one line, exit 1; with no master it waits, saying so, until
+// Ctrl-C (exit 130).
+TEST_F(Cli, RosPrintsItsConfigurationAndRefusesBadArguments) {
+  const Result cfg = gvio("ros --print-config --set ros.world_frame=odom");
+  EXPECT_EQ(cfg.code, 0) << cfg.err;
+  EXPECT_NE(cfg.out.find("world_frame: \"odom\""), std::string::npos) << cfg.out;
+  EXPECT_NE(cfg.out.find("cam0_topic: \"/cam0/image_raw\""), std::string::npos) << cfg.out;
+  EXPECT_ONE_LINE_ERROR(gvio("ros --print-config --set ros.path_every=-1"), "ros.path_every");
+  EXPECT_ONE_LINE_ERROR(gvio("ros stray"), "unexpected argument 'stray'");
+  const Result wait =
+      gvio("ros", "ROS_MASTER_URI=http://127.0.0.1:9 timeout --preserve-status -s INT 2 ");
+  if (wait.err.find("built without ROS") != std::string::npos) {
+    EXPECT_EQ(wait.code, 1);
+    return;
+  }
+  EXPECT_EQ(wait.code, 130) << wait.err;
+  EXPECT_NE(wait.err.find("waiting for the ROS master at http://127.0.0.1:9"), std::string::npos)
+      << wait.err;
+}
+
 TEST_F(Cli, OutOfRangeParametersAreRefusedNamingTheKey) {
   const fs::path ds = dataset(), out = dir_ / "out";
   EXPECT_ONE_LINE_ERROR(gvio(run(ds, out, "--set frontend.detector.cell_px=0")),
@@ -338,13 +359,14 @@ TEST_F(Cli, ViewAndReportHtmlNameWhatIsMissing) {
   EXPECT_TRUE(fs::exists(dir_ / "out/trajectory.txt"));
   EXPECT_TRUE(fs::exists(dir_ / "out/frames.csv"));
   EXPECT_FALSE(fs::exists(dir_ / "out/report.html"));
-  EXPECT_NE(r.err.find("warning: report.html not written: report.html: " + (dir_ / "noweb").string()),
-            std::string::npos)
+  EXPECT_NE(
+      r.err.find("warning: report.html not written: report.html: " + (dir_ / "noweb").string()),
+      std::string::npos)
       << r.err;
   EXPECT_NE(r.err.find("is missing"), std::string::npos) << r.err;
-  EXPECT_ONE_LINE_ERROR(gvio("view " + (dir_ / "out").string(),
-                             "GVIO_WEB_DIR=" + (dir_ / "noweb").string() + " "),
-                        "scripts/setup.sh");
+  EXPECT_ONE_LINE_ERROR(
+      gvio("view " + (dir_ / "out").string(), "GVIO_WEB_DIR=" + (dir_ / "noweb").string() + " "),
+      "scripts/setup.sh");
 }
 
 }  // namespace
@@ -360,7 +382,8 @@ TEST_F(Cli, BenchExecutorOptionsAreChecked) {
   EXPECT_NE(r.err.find("the Slurm options need --executor slurm"), std::string::npos) << r.err;
   r = gvio(base + " --configs default --executor slurm", "PATH=/nonexistent ");
   EXPECT_EQ(r.code, 1);
-  EXPECT_NE(r.err.find("--executor slurm needs Slurm's sbatch on PATH"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("--executor slurm needs Slurm's sbatch on PATH"), std::string::npos)
+      << r.err;
   r = gvio(base + " --configs a:pipeline.max_frames=5,a:pipeline.max_frames=6");
   EXPECT_EQ(r.code, 1);
   EXPECT_NE(r.err.find("two configs are labelled 'a'"), std::string::npos) << r.err;

@@ -20,5 +20,6 @@ void addFlow(CLI::App& app, ExitCode* rc);
 void addTrain(CLI::App& app, ExitCode* rc);
 void addFlowEval(CLI::App& app, ExitCode* rc);
 void addView(CLI::App& app, ExitCode* rc);
+void addRos(CLI::App& app, ExitCode* rc);
 
 }  // namespace gvio::cli

@@ -26,6 +26,7 @@ int main(int argc, char** argv) {
   gvio::cli::addTrain(app, &rc);
   gvio::cli::addFlowEval(app, &rc);
   gvio::cli::addView(app, &rc);
+  gvio::cli::addRos(app, &rc);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -1,4 +1,4 @@
-// Stand-ins for run/demo/bench/view in a tree built without gvio/pipeline.
+// Stand-ins for run/demo/bench/view/ros in a tree built without gvio/pipeline.
 #include <cstdio>
 
 #include "apps/commands.hpp"
@@ -18,4 +18,5 @@ void addRun(CLI::App& app, ExitCode* rc) { missing(app, "run", rc); }
 void addDemo(CLI::App& app, ExitCode* rc) { missing(app, "demo", rc); }
 void addBench(CLI::App& app, ExitCode* rc) { missing(app, "bench", rc); }
 void addView(CLI::App& app, ExitCode* rc) { missing(app, "view", rc); }
+void addRos(CLI::App& app, ExitCode* rc) { missing(app, "ros", rc); }
 }  // namespace gvio::cli

@@ -1,5 +1,4 @@
 #include "apps/run_common.hpp"
-#include "apps/learned_hooks.hpp"
 
 #include <algorithm>
 #include <csignal>
@@ -9,6 +8,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "apps/learned_hooks.hpp"
 #include "gvio/core/atomic_file.hpp"
 #include "gvio/core/install_dir.hpp"
 #include "gvio/io/dataset_open.hpp"
@@ -78,11 +78,13 @@ void writeHtmlInto(const std::string& dir, RunOutputs* o) {
 std::string defaultPreset(const std::string& dataset) {
   // The simulator leaves a README.md naming itself beside mav0/ (or beside its bag).
   bool simulated = false;
-  const fs::path folder = fs::is_regular_file(dataset) ? fs::path(dataset).parent_path() : fs::path(dataset);
+  const fs::path folder =
+      fs::is_regular_file(dataset) ? fs::path(dataset).parent_path() : fs::path(dataset);
   for (const fs::path& p : {folder / "README.md", folder / ".." / "README.md"}) {
     std::ifstream in(p);
     std::string first;
-    if (in && std::getline(in, first) && first.find("gvio sim") != std::string::npos) simulated = true;
+    if (in && std::getline(in, first) && first.find("gvio sim") != std::string::npos)
+      simulated = true;
   }
   std::string name = "euroc.yaml";
   if (simulated) {
@@ -152,7 +154,8 @@ std::string checkedGroundTruth(const RunRequest& req, const DatasetReader& reade
   try {
     readTrajectory(*reader.groundTruthPath());
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "gvio: warning: the dataset's ground truth is unusable, no evaluation: %s\n",
+    std::fprintf(stderr,
+                 "gvio: warning: the dataset's ground truth is unusable, no evaluation: %s\n",
                  e.what());
     return "";
   }
@@ -213,9 +216,10 @@ RunOutcome runDataset(const RunRequest& req, const std::atomic<bool>* stop) {
 int reportOutcome(const RunOutcome& o, const std::string& prefix) {
   std::printf("%s", runSummary(o.result, o.outputs.ate ? &*o.outputs.ate : nullptr).c_str());
   std::string wrote;
-  for (const std::string* p : {&o.outputs.trajectory, &o.outputs.report, &o.outputs.config,
-                               &o.outputs.eval_json, &o.outputs.plot, &o.outputs.map,
-                               &o.outputs.frames, &o.outputs.landmarks, &o.outputs.html})
+  for (const std::string* p :
+       {&o.outputs.trajectory, &o.outputs.trajectory_cov, &o.outputs.report, &o.outputs.config,
+        &o.outputs.eval_json, &o.outputs.plot, &o.outputs.map, &o.outputs.frames,
+        &o.outputs.landmarks, &o.outputs.html})
     if (!p->empty()) wrote += (wrote.empty() ? "" : ", ") + *p;
   if (!wrote.empty()) std::printf("%swrote %s\n", prefix.c_str(), wrote.c_str());
   std::fflush(stdout);

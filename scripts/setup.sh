@@ -22,6 +22,14 @@ fi
 if [ "${GVIO_WITH_SLURM:-1}" = "1" ]; then
   packages+=(slurm-wlm munge)
 fi
+# `gvio ros` (gvio/ros, docs/ros.md) and its test ros.integration (rosmaster, rosbag play and
+# record, roslaunch, rospy): Debian's ROS 1. GVIO_WITH_ROS=0 skips them (the node is then not
+# built and the test is skipped, saying so).
+if [ "${GVIO_WITH_ROS:-1}" = "1" ]; then
+  packages+=(libroscpp-dev libtf2-ros-dev libdiagnostic-msgs-dev libgeometry-msgs-dev
+             python3-rosmaster python3-rosbag python3-rostopic python3-roslaunch python3-rospy
+             python3-nav-msgs python3-sensor-msgs python3-diagnostic-msgs)
+fi
 if [ "${GVIO_WITH_TORCH:-1}" = "1" ]; then
   packages+=(libtorch-dev)
 fi

@@ -1,7 +1,7 @@
 #pragma once
 // What every dataset reader yields: IMU samples and stereo frames in time order.
-#include <opencv2/core.hpp>
 #include <memory>
+#include <opencv2/core.hpp>
 #include <optional>
 #include <string>
 #include <vector>
@@ -15,9 +15,9 @@ namespace gvio {
 
 struct StereoFrame {
   TimeNs t = 0;
-  int index = 0;   // 0-based position among the dataset's stereo frames
-  cv::Mat left;    // CV_8UC1
-  cv::Mat right;   // CV_8UC1
+  int index = 0;  // 0-based position among the dataset's stereo frames
+  cv::Mat left;   // CV_8UC1
+  cv::Mat right;  // CV_8UC1
 };
 
 struct DatasetEvent {
@@ -41,6 +41,9 @@ class DatasetReader {
   // Counted, skipped problems ("cam1/data.csv: 4 rows without an image file").
   virtual std::vector<std::string> warnings() const = 0;
   virtual std::string name() const = 0;
+  // A live source (gvio ros): next() blocks until data arrives and returns false once the
+  // source is closed; numFrames() is unknown (0) and start_frame/max_frames do not apply.
+  virtual bool live() const { return false; }
 };
 
 }  // namespace gvio

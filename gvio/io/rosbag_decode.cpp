@@ -39,62 +39,6 @@ Quat quatOf(double w, double x, double y, double z) {
   return q.norm() > 1e-9 ? q.normalized() : Quat::Identity();
 }
 
-// One decoded image as 8-bit gray, or an empty Mat with *why set.
-cv::Mat decodeImage(const sensor_msgs::Image& m, std::string* why, bool* unsupported) {
-  std::string enc = m.encoding;
-  std::transform(enc.begin(), enc.end(), enc.begin(), ::tolower);
-  int type = -1, code = -1;
-  if (enc == "mono8" || enc == "8uc1")
-    type = CV_8UC1;
-  else if (enc == "mono16" || enc == "16uc1")
-    type = CV_16UC1;
-  else if (enc == "bgr8" || enc == "8uc3")
-    type = CV_8UC3;
-  else if (enc == "rgb8")
-    type = CV_8UC3, code = cv::COLOR_RGB2GRAY;
-  else if (enc == "bgra8" || enc == "8uc4")
-    type = CV_8UC4;
-  else if (enc == "rgba8")
-    type = CV_8UC4, code = cv::COLOR_RGBA2GRAY;
-  else if (enc == "bgr16")
-    type = CV_16UC3;
-  else if (enc == "rgb16")
-    type = CV_16UC3, code = cv::COLOR_RGB2GRAY;
-  if (type < 0) {
-    *unsupported = true;
-    *why = "encoding '" + m.encoding +
-           "' is not supported (mono8, mono16, bgr8, rgb8, bgra8, rgba8, bgr16, rgb16, 8UC1/3/4, "
-           "16UC1)";
-    return cv::Mat();
-  }
-  const size_t row_bytes = static_cast<size_t>(m.width) * CV_ELEM_SIZE(type);
-  if (m.width == 0 || m.height == 0 || m.step < row_bytes ||
-      m.data.size() < static_cast<size_t>(m.step) * m.height) {
-    *why = "image data does not match its header (" + std::to_string(m.width) + "x" +
-           std::to_string(m.height) + " " + m.encoding + ", step " + std::to_string(m.step) + ", " +
-           std::to_string(m.data.size()) + " bytes)";
-    return cv::Mat();
-  }
-  cv::Mat view(static_cast<int>(m.height), static_cast<int>(m.width), type,
-               const_cast<uint8_t*>(m.data.data()), m.step);
-  cv::Mat img = view;
-  if (CV_MAT_DEPTH(type) == CV_16U && m.is_bigendian) {
-    img = view.clone();
-    for (int r = 0; r < img.rows; ++r) {
-      uint16_t* p = img.ptr<uint16_t>(r);
-      for (int c = 0; c < img.cols * img.channels(); ++c)
-        p[c] = static_cast<uint16_t>((p[c] >> 8) | (p[c] << 8));
-    }
-  }
-  if (code >= 0) {
-    // RGB order: toGray8 assumes OpenCV's BGR, so swap first (16-bit data shifted by toGray8).
-    cv::Mat bgr;
-    cv::cvtColor(img, bgr, img.channels() == 4 ? cv::COLOR_RGBA2BGRA : cv::COLOR_RGB2BGR);
-    img = bgr;
-  }
-  return toGray8(img);  // copies: never a view of the message buffer
-}
-
 // Checks a serialized sensor_msgs/Image or CompressedImage record before it is deserialized:
 // ROS's deserializer sizes the data vector from the record's own length field, so a corrupt
 // field claiming 0x7fffffff bytes would allocate 2 GB before failing. Returns "" when every
@@ -148,8 +92,7 @@ cv::Mat decodeCompressed(const sensor_msgs::CompressedImage& m, std::string* why
   const cv::Mat buf(1, static_cast<int>(m.data.size()), CV_8UC1,
                     const_cast<uint8_t*>(m.data.data()));
   if (!imageFormatSupported(m.data.data(), m.data.size())) {
-    *why = "compressed image (format '" + m.format + "') is not " +
-           supportedImageFormats();
+    *why = "compressed image (format '" + m.format + "') is not " + supportedImageFormats();
     return cv::Mat();
   }
   cv::Mat raw;
@@ -182,22 +125,13 @@ std::vector<ImuSample> imuOfTopic(rosbag::Bag& bag, const std::string& topic, co
     auto msg = m.instantiate<sensor_msgs::Imu>();
     if (!msg) continue;
     ImuSample s;
-    s.t = toNs(msg->header.stamp);
+    const std::string bad = ros_msgs::decodeImu(*msg, &s);
     if (s.t == 0) {
       warn(topic + ": messages with a zero header stamp (record time used)", "");
       s.t = toNs(m.getTime());
     }
-    s.gyro = Vec3(msg->angular_velocity.x, msg->angular_velocity.y, msg->angular_velocity.z);
-    s.accel =
-        Vec3(msg->linear_acceleration.x, msg->linear_acceleration.y, msg->linear_acceleration.z);
-    if (!s.gyro.allFinite() || !s.accel.allFinite()) {
-      warn(topic + ": samples with NaN/inf values, skipped", std::to_string(s.t));
-      continue;
-    }
-    if (!imuPlausible(s.gyro, s.accel)) {
-      warn(topic +
-               ": samples with implausible values (|w| > 1000 rad/s or |a| > 10000 m/s^2), skipped",
-           std::to_string(s.t));
+    if (!bad.empty()) {
+      warn(topic + ": samples " + bad + ", skipped", std::to_string(s.t));
       continue;
     }
     imu.push_back(s);

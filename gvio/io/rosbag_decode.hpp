@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "gvio/core/measurements.hpp"
+#include "gvio/io/ros_messages.hpp"
 #include "gvio/io/trajectory_io.hpp"
 
 namespace gvio::rosbag_detail {
@@ -33,9 +34,7 @@ inline ros::Time fromNs(TimeNs t) {
 }
 
 Quat quatOf(double w, double x, double y, double z);
-// One decoded image as 8-bit gray, or an empty Mat with *why set (*unsupported when the
-// encoding is not one gvio reads).
-cv::Mat decodeImage(const sensor_msgs::Image& m, std::string* why, bool* unsupported);
+using ros_msgs::decodeImage;
 // Checks a serialized sensor_msgs/Image or CompressedImage record before it is deserialized:
 // ROS's deserializer sizes the data vector from the record's own length field, so a corrupt
 // field claiming 0x7fffffff bytes would allocate 2 GB before failing. Returns "" when every

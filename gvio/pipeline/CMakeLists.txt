@@ -1,7 +1,7 @@
 gvio_module(NAME pipeline
   SOURCES system_config.cpp runner.cpp report.cpp progress.cpp health.cpp prefetch_reader.cpp
   DEPS gvio_core gvio_io gvio_eval gvio_frontend gvio_backend gvio_mapping nlohmann_json::nlohmann_json spdlog::spdlog
-  TEST_DEPS gvio_sim)
+  TEST_DEPS gvio_sim gvio_testing)
 
 # ThreadSanitizer on the pipeline's own threads (ctest tsan.pipeline, so `make test` and CI run
 # it): the pipeline sources (front-end and back-end threads joined by the bounded queue, the
@@ -23,7 +23,7 @@ if(GVIO_BUILD_TESTS AND GVIO_TSAN_PIPELINE_TESTS AND NOT GVIO_SANITIZE AND NOT G
                  pipeline_test.cpp)
   target_compile_options(gvio_pipeline_tsan_tests PRIVATE -fsanitize=thread -g)
   target_link_options(gvio_pipeline_tsan_tests PRIVATE -fsanitize=thread)
-  target_link_libraries(gvio_pipeline_tsan_tests PRIVATE gvio_pipeline_tsan gvio_sim GTest::gtest
+  target_link_libraries(gvio_pipeline_tsan_tests PRIVATE gvio_pipeline_tsan gvio_sim gvio_testing GTest::gtest
                         GTest::gtest_main)
   target_compile_definitions(gvio_pipeline_tsan_tests PRIVATE
     GVIO_SHARED_DIR="${GVIO_SHARED_DIR}" GVIO_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

@@ -15,27 +15,13 @@
 #include "gvio/pipeline/runner.hpp"
 #include "gvio/sim/simulator.hpp"
 #include "gvio/sim/world.hpp"
+#include "gvio_testing/sim_sequence.hpp"
 
 namespace gvio {
 namespace {
 namespace fs = std::filesystem;
 
-// Simulated sequences are cached in the build tree; concurrent test processes each render
-// into a private folder and publish it with an atomic rename.
-std::string ensureSequence(const std::string& name, sim::SimOptions o) {
-  const fs::path root = fs::path(GVIO_BINARY_DIR) / "test_data";
-  const fs::path target = root / name;
-  if (fs::exists(target / "mav0/cam1/data.csv")) return target.string();
-  fs::create_directories(root);
-  const fs::path tmp = root / (name + ".tmp" + std::to_string(::getpid()));
-  fs::remove_all(tmp);
-  o.out_dir = tmp.string();
-  sim::simulate(o);
-  std::error_code ec;
-  fs::rename(tmp, target, ec);
-  if (ec) fs::remove_all(tmp);  // another process won the race
-  return target.string();
-}
+using gvio::test_support::ensureSequence;
 
 // Tests bound the solver by iterations only, so results do not depend on machine load.
 SystemConfig testConfig() {
@@ -72,6 +58,55 @@ class ForwardingReader : public DatasetReader {
   EurocReader inner_;
 };
 
+// chi-square quantile (Wilson-Hilferty) for the NEES bands.
+double chi2Quantile(double n, double z) {
+  const double a = 2.0 / (9.0 * n);
+  return n * std::pow(1.0 - a + z * std::sqrt(a), 3.0);
+}
+
+// The NEES of the run's poses against the truth with their trajectory_cov covariances: the
+// truth anchored onto the first pose by the yaw and translation the estimator cannot observe
+// (its prior fixes them there), errors e = (p_true - p_est, Log(R_true R_est^T)) in the world
+// frame, every `every`-th pose (consecutive errors are strongly correlated). Averages of the
+// full 6-dof NEES and of its position (3-dof) and rotation (3-dof) parts.
+struct Nees {
+  double full = 0, position = 0, rotation = 0;
+  size_t samples = 0;
+};
+Nees neesOf(const std::string& dataset, const RunResult& r, size_t every) {
+  EurocReader reader(dataset);
+  const std::vector<StampedPose> gt = readTrajectory(*reader.groundTruthPath());
+  const auto truthAt = [&](TimeNs t) {
+    auto it = std::lower_bound(gt.begin(), gt.end(), t,
+                               [](const StampedPose& p, TimeNs x) { return p.t < x; });
+    if (it == gt.end() || (it != gt.begin() && t - (it - 1)->t < it->t - t)) --it;
+    return it->T_w_b;
+  };
+  const SE3 first_true = truthAt(r.trajectory[0].t);
+  const Mat3 R = r.trajectory[0].T_w_b.rotation() * first_true.rotation().transpose();
+  const Mat3 R_yaw =
+      Eigen::AngleAxisd(std::atan2(R(1, 0), R(0, 0)), Vec3::UnitZ()).toRotationMatrix();
+  const SE3 anchor(R_yaw, r.trajectory[0].T_w_b.translation() - R_yaw * first_true.translation());
+  Nees n;
+  for (size_t i = every; i < r.trajectory.size(); i += every) {
+    const SE3 truth = anchor * truthAt(r.trajectory[i].t);
+    const SE3& est = r.trajectory[i].T_w_b;
+    Vec6 e;
+    e.head<3>() = truth.translation() - est.translation();
+    e.tail<3>() = so3::log(Quat(Mat3(truth.rotation() * est.rotation().transpose())));
+    const Mat6& C = r.trajectory_cov[i];
+    if (!C.allFinite()) continue;
+    n.full += e.dot(C.ldlt().solve(e));
+    n.position += e.head<3>().dot(C.topLeftCorner<3, 3>().ldlt().solve(e.head<3>()));
+    n.rotation += e.tail<3>().dot(C.bottomRightCorner<3, 3>().ldlt().solve(e.tail<3>()));
+    ++n.samples;
+  }
+  n.full /= n.samples;
+  n.position /= n.samples;
+  n.rotation /= n.samples;
+  return n;
+}
+
 TEST(Pipeline, CleanRoomSequenceIsAccurate) {
   sim::SimOptions o;
   o.seed = 11;
@@ -87,6 +122,24 @@ TEST(Pipeline, CleanRoomSequenceIsAccurate) {
   EXPECT_LT(ate.trans_m.rmse, 0.05);
   EXPECT_EQ(r.init_method, "standstill");
   EXPECT_LT(r.init_time_s, 1.0);
+
+  // trajectory_cov: one covariance per pose, consistent with the errors (issue #17).
+  ASSERT_EQ(r.trajectory_cov.size(), r.trajectory.size());
+  const Nees n = neesOf(ds, r, 20);  // one sample a second
+  const double k = static_cast<double>(n.samples);
+  std::printf(
+      "pose NEES over %zu samples: 6-dof %.2f (95%% band [%.2f, %.2f]), position %.2f "
+      "([%.2f, %.2f]), rotation %.2f\n",
+      n.samples, n.full, chi2Quantile(6 * k, -1.959964) / k, chi2Quantile(6 * k, 1.959964) / k,
+      n.position, chi2Quantile(3 * k, -1.959964) / k, chi2Quantile(3 * k, 1.959964) / k,
+      n.rotation);
+  EXPECT_GT(n.position, chi2Quantile(3 * k, -1.959964) / k);
+  EXPECT_LT(n.position, chi2Quantile(3 * k, 1.959964) / k);
+  // Measured 6-dof 4.80 in [4.54, 7.65], position 3.19 in [2.00, 4.20]; the rotation part
+  // (0.76 for 3) is conservative: the initial roll/pitch prior (1.15 deg) exceeds the
+  // standstill initialization's actual tilt error.
+  EXPECT_GT(n.full, chi2Quantile(6 * k, -1.959964) / k);
+  EXPECT_LT(n.full, chi2Quantile(6 * k, 1.959964) / k);
 
   // The per-frame record (frames.csv, the report's plots) agrees with the totals.
   ASSERT_EQ(r.frame_log.size(), r.frames_processed);
@@ -107,7 +160,8 @@ TEST(Pipeline, CleanRoomSequenceIsAccurate) {
   EXPECT_EQ(accepted, r.frontend.stereo.accepted);
   EXPECT_NEAR(nsToSec(r.frame_log.front().t) + r.init_time_s,
               nsToSec(std::find_if(r.frame_log.begin(), r.frame_log.end(),
-                                   [](const FrameRecord& f) { return f.first_pose; })->t),
+                                   [](const FrameRecord& f) { return f.first_pose; })
+                          ->t),
               1e-6);
   // The sparse map: aligned into the truth's frame, the landmarks lie inside the simulated
   // room (its walls, floor and ceiling bound the geometry; 0.3 m slack). A wrong frame, a
@@ -129,7 +183,8 @@ bool sameBits(const std::vector<StampedPose>& a, const std::vector<StampedPose>&
   for (size_t i = 0; i < a.size(); ++i) {
     const SE3& x = a[i].T_w_b;
     const SE3& y = b[i].T_w_b;
-    if (a[i].t != b[i].t || std::memcmp(x.translation().data(), y.translation().data(), 3 * sizeof(double)) ||
+    if (a[i].t != b[i].t ||
+        std::memcmp(x.translation().data(), y.translation().data(), 3 * sizeof(double)) ||
         std::memcmp(x.so3().coeffs().data(), y.so3().coeffs().data(), 4 * sizeof(double)))
       return false;
   }
@@ -139,7 +194,8 @@ bool sameBits(const std::vector<StampedPose>& a, const std::vector<StampedPose>&
 double maxPositionDiff(const RunResult& a, const RunResult& b) {
   double d = 0;
   for (size_t i = 0; i < std::min(a.trajectory.size(), b.trajectory.size()); ++i)
-    d = std::max(d, (a.trajectory[i].T_w_b.translation() - b.trajectory[i].T_w_b.translation()).norm());
+    d = std::max(
+        d, (a.trajectory[i].T_w_b.translation() - b.trajectory[i].T_w_b.translation()).norm());
   return d;
 }
 
@@ -203,7 +259,8 @@ TEST(Pipeline, ReaderErrorEndsTheRunPartialWithItsMessage) {
       FailingReader reader(ds);
       Runner runner(cfg, reader.calibration());
       const RunResult r = runner.run(reader);
-      const std::string what = "threaded " + std::to_string(threaded) + " prefetch " + std::to_string(prefetch);
+      const std::string what =
+          "threaded " + std::to_string(threaded) + " prefetch " + std::to_string(prefetch);
       EXPECT_EQ(r.error, "cam0/data/x.png: unsupported channel count 2") << what;
       EXPECT_TRUE(r.interrupted) << what;
       EXPECT_FALSE(r.success) << what;
@@ -225,7 +282,8 @@ TEST(Pipeline, ReaderErrorEndsTheRunPartialWithItsMessage) {
     Runner(late, reader.calibration()).run(reader);
     FAIL() << "expected an error";
   } catch (const std::invalid_argument& e) {
-    EXPECT_EQ(std::string(e.what()).rfind("pipeline.start_frame=100000 is past the end: ", 0), 0u) << e.what();
+    EXPECT_EQ(std::string(e.what()).rfind("pipeline.start_frame=100000 is past the end: ", 0), 0u)
+        << e.what();
     EXPECT_NE(std::string(e.what()).find(" has 121 stereo frames"), std::string::npos) << e.what();
   }
 }
@@ -235,7 +293,8 @@ TEST(Pipeline, HeavilyDegradedSequenceCompletesAndReportsStatus) {
   o.seed = 21;
   o.duration_s = 8.0;
   o.motion = sim::MotionPreset::kFast;
-  o.degradations = sim::parseDegradations("blur:0.9,lowlight:0.9,dynamic:0.8,occlusion:0.8,flicker:0.7");
+  o.degradations =
+      sim::parseDegradations("blur:0.9,lowlight:0.9,dynamic:0.8,occlusion:0.8,flicker:0.7");
   const std::string ds = ensureSequence("room_degraded_8s_seed21", o);
   const RunResult r = runOn(ds, testConfig());
   EXPECT_EQ(r.frames_processed, r.frames_total);
@@ -283,10 +342,11 @@ TEST(Pipeline, DynamicSceneStandstillDoesNotDrift) {
   for (const auto& p : r.trajectory)
     if (p.t <= t_still_end) drift = std::max(drift, (p.T_w_b.translation() - p0).norm());
   const AteResult ate = ateOf(ds, r);
-  std::printf("dynamic standstill: init %s at %.2f s, drift over the standstill %.4f m, ATE %.4f m, "
-              "%ld static frames, health %s\n",
-              r.init_method.c_str(), r.init_time_s, drift, ate.trans_m.rmse,
-              r.backend_health.static_frames, r.health.status.c_str());
+  std::printf(
+      "dynamic standstill: init %s at %.2f s, drift over the standstill %.4f m, ATE %.4f m, "
+      "%ld static frames, health %s\n",
+      r.init_method.c_str(), r.init_time_s, drift, ate.trans_m.rmse, r.backend_health.static_frames,
+      r.health.status.c_str());
   EXPECT_LT(drift, 0.05);
   EXPECT_LT(ate.trans_m.rmse, 0.05);
   EXPECT_EQ(r.init_method, "standstill");
@@ -410,9 +470,9 @@ TEST(Pipeline, InterruptedRunWritesValidPartialOutputs) {
 TEST(SystemConfig, UnknownKeysAndAblationSwitches) {
   SystemConfig cfg;
   EXPECT_THROW(loadSystemConfig(&cfg, "", {"frontend.stereo.matchr=klt"}), ConfigError);
-  loadSystemConfig(&cfg, "", {"frontend.stereo.matcher=klt", "frontend.verifier.mode=none",
-                              "frontend.covariance.weighting=false",
-                              "frontend.temporal.tracker=dense"});
+  loadSystemConfig(&cfg, "",
+                   {"frontend.stereo.matcher=klt", "frontend.verifier.mode=none",
+                    "frontend.covariance.weighting=false", "frontend.temporal.tracker=dense"});
   EXPECT_EQ(cfg.frontend.stereo.matcher, "klt");
   EXPECT_EQ(cfg.frontend.verifier.mode, "none");
   EXPECT_FALSE(cfg.frontend.covariance.weighting);
@@ -448,8 +508,8 @@ TEST(Pipeline, RealEurocStandstillInitializes) {
   double drift = 0;
   for (const auto& p : r.trajectory) drift = std::max(drift, (p.T_w_b.translation() - p0).norm());
   EXPECT_LT(drift, 0.05);
-  std::printf("real EuRoC standstill: init %s at %.2f s, max drift %.4f m\n",
-              r.init_method.c_str(), r.init_time_s, drift);
+  std::printf("real EuRoC standstill: init %s at %.2f s, max drift %.4f m\n", r.init_method.c_str(),
+              r.init_time_s, drift);
 }
 
 TEST(Pipeline, MappingBuildsAndWritesAGaussianMap) {
@@ -498,14 +558,16 @@ TEST(Pipeline, MapRefinementInRunRaisesKeyframePsnr) {
   EXPECT_LE(mr.keyframes_kept, 4);
   EXPECT_EQ(mr.keyframes_seen, r.mapped_frames);
   EXPECT_EQ(mr.stats.iterations, 8);
-  std::printf("run refinement: %d of %d keyframes, %zu Gaussians, PSNR %.2f -> %.2f dB, %.0f ms/step\n",
-              mr.keyframes_kept, mr.keyframes_seen, r.mapper->map().size(), mr.psnr_before_db,
-              mr.psnr_after_db, mr.stats.mean_iter_ms);
+  std::printf(
+      "run refinement: %d of %d keyframes, %zu Gaussians, PSNR %.2f -> %.2f dB, %.0f ms/step\n",
+      mr.keyframes_kept, mr.keyframes_seen, r.mapper->map().size(), mr.psnr_before_db,
+      mr.psnr_after_db, mr.stats.mean_iter_ms);
   EXPECT_GT(mr.psnr_after_db, mr.psnr_before_db + 0.2);
   EXPECT_GT(mr.stats.mean_shift_m, 0.0);
   ConfigSchema schema;
   bindSystemConfig(schema, &cfg);
-  const fs::path out = fs::temp_directory_path() / ("gvio_map_refine_" + std::to_string(::getpid()));
+  const fs::path out =
+      fs::temp_directory_path() / ("gvio_map_refine_" + std::to_string(::getpid()));
   const RunOutputs w = writeRunOutputs(out.string(), r, schema, ds, "");
   const nlohmann::json rep = nlohmann::json::parse(std::ifstream(w.report));
   const nlohmann::json& j = rep.at("mapping").at("refinement");

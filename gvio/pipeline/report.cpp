@@ -1,6 +1,7 @@
 #include "gvio/pipeline/report.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -16,8 +17,11 @@ namespace gvio {
 nlohmann::json timersToJson(const TimerRegistry& timers) {
   nlohmann::json j = nlohmann::json::object();
   for (const auto& [name, s] : timers.snapshot()) {
-    j[name] = {{"count", s.count}, {"mean_ms", s.mean_ms}, {"std_ms", s.stdMs()},
-               {"max_ms", s.max_ms}, {"total_ms", s.total_ms}};
+    j[name] = {{"count", s.count},
+               {"mean_ms", s.mean_ms},
+               {"std_ms", s.stdMs()},
+               {"max_ms", s.max_ms},
+               {"total_ms", s.total_ms}};
   }
   return j;
 }
@@ -94,15 +98,15 @@ nlohmann::json makeRunReport(const RunResult& r, const ConfigSchema& config,
   {
     nlohmann::json hist = nlohmann::json::array();
     for (const auto& [t, td] : r.time_offset_history) hist.push_back({t, td});
-    j["calibration"] = {
-        {"time_offset_s", r.time_offset_known_s + r.time_offset_s},
-        {"time_offset_estimated", r.time_offset_estimated},
-        {"time_offset_known_s", r.time_offset_known_s},
-        {"time_offset_online_s", r.time_offset_s},
-        {"time_offset_history", hist},
-        {"right_trigger_offset_s", r.right_trigger_offset_s},
-        {"convention", "Kalibr: t_imu = t_cam + time_offset_s; history: [s since the first "
-                       "frame, online estimate]"}};
+    j["calibration"] = {{"time_offset_s", r.time_offset_known_s + r.time_offset_s},
+                        {"time_offset_estimated", r.time_offset_estimated},
+                        {"time_offset_known_s", r.time_offset_known_s},
+                        {"time_offset_online_s", r.time_offset_s},
+                        {"time_offset_history", hist},
+                        {"right_trigger_offset_s", r.right_trigger_offset_s},
+                        {"convention",
+                         "Kalibr: t_imu = t_cam + time_offset_s; history: [s since the first "
+                         "frame, online estimate]"}};
   }
   j["wall_s"] = r.wall_s;
   j["fps"] = r.wall_s > 0 ? r.frames_processed / r.wall_s : 0.0;
@@ -123,9 +127,8 @@ nlohmann::json makeRunReport(const RunResult& r, const ConfigSchema& config,
 namespace {
 
 nlohmann::json mappingJson(const RunResult& r, const std::string& ply) {
-  nlohmann::json m = {{"mapped_frames", r.mapped_frames},
-                      {"gaussians", r.mapper->map().size()},
-                      {"ply", ply}};
+  nlohmann::json m = {
+      {"mapped_frames", r.mapped_frames}, {"gaussians", r.mapper->map().size()}, {"ply", ply}};
   const MapRefinement& mr = r.mapper->refinement();
   if (mr.done) {
     const RefineStats& st = mr.stats;
@@ -183,9 +186,11 @@ void writeLandmarksPly(const std::string& path, const std::unordered_map<int64_t
   ids.reserve(lms.size());
   for (const auto& kv : lms) ids.push_back(kv.first);
   std::sort(ids.begin(), ids.end());
-  std::string bytes = "ply\nformat binary_little_endian 1.0\ncomment gvio landmarks (world)\n"
-                      "element vertex " + std::to_string(ids.size()) +
-                      "\nproperty float x\nproperty float y\nproperty float z\nend_header\n";
+  std::string bytes =
+      "ply\nformat binary_little_endian 1.0\ncomment gvio landmarks (world)\n"
+      "element vertex " +
+      std::to_string(ids.size()) +
+      "\nproperty float x\nproperty float y\nproperty float z\nend_header\n";
   const size_t header = bytes.size();
   bytes.resize(header + ids.size() * 12);
   char* p = bytes.data() + header;
@@ -198,9 +203,56 @@ void writeLandmarksPly(const std::string& path, const std::unordered_map<int64_t
   writeFileAtomic(path, bytes);
 }
 
+std::string trajectoryCovText(const std::vector<StampedPose>& poses, const std::vector<Mat6>& cov,
+                              const std::vector<std::string>& header) {
+  std::string out;
+  for (const auto& h : header) out += "# " + h + "\n";
+  char buf[64];
+  for (size_t i = 0; i < poses.size() && i < cov.size(); ++i) {
+    std::snprintf(buf, sizeof(buf), "%.9f", nsToSec(poses[i].t));
+    out += buf;
+    for (int r = 0; r < 6; ++r)
+      for (int c = r; c < 6; ++c) {
+        const double v = cov[i](r, c);
+        if (std::isfinite(v)) {
+          std::snprintf(buf, sizeof(buf), " %.6e", v);
+          out += buf;
+        } else {
+          out += " nan";
+        }
+      }
+    out += "\n";
+  }
+  return out;
+}
+
+nlohmann::json poseCovarianceSummary(const std::vector<Mat6>& cov) {
+  std::vector<double> pos, rot;
+  for (const Mat6& C : cov) {
+    if (!C.allFinite()) continue;
+    pos.push_back(std::sqrt(std::max(0.0, C.topLeftCorner<3, 3>().trace())));
+    rot.push_back(std::sqrt(std::max(0.0, C.bottomRightCorner<3, 3>().trace())) * 180.0 / M_PI);
+  }
+  nlohmann::json j;
+  j["poses"] = cov.size();
+  j["with_covariance"] = pos.size();
+  const auto median = [](std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return v.empty() ? 0.0 : v[v.size() / 2];
+  };
+  if (!pos.empty()) {
+    j["position_sigma_m"] = {{"median", median(pos)},
+                             {"max", *std::max_element(pos.begin(), pos.end())}};
+    j["rotation_sigma_deg"] = {{"median", median(rot)},
+                               {"max", *std::max_element(rot.begin(), rot.end())}};
+  }
+  j["file"] = "trajectory_cov.txt";
+  return j;
+}
+
 RunOutputs writeRunOutputs(const std::string& out_dir, const RunResult& r,
                            const ConfigSchema& config, const std::string& dataset,
-                           const std::string& gt_path) {
+                           const std::string& gt_path, const nlohmann::json& extra) {
   namespace fs = std::filesystem;
   RunOutputs o;
   try {
@@ -214,6 +266,17 @@ RunOutputs writeRunOutputs(const std::string& out_dir, const RunResult& r,
   if (r.interrupted) header.push_back("partial: true (" + partialReason(r) + ")");
   tryWrite(in_out("trajectory.txt"), &o.trajectory, &o.errors,
            [&] { writeTumTrajectory(in_out("trajectory.txt"), r.trajectory, header); });
+  if (!r.trajectory_cov.empty()) {
+    std::vector<std::string> cov_header = {
+        "gvio pose covariance: t[s] then the upper triangle (row by row) of the 6x6 covariance "
+        "of (x y z rx ry rz), m^2 and rad^2, perturbations in the world frame: p = p_est + dp, "
+        "R = Exp(dtheta) R_est"};
+    if (r.interrupted) cov_header.push_back("partial: true (" + partialReason(r) + ")");
+    tryWrite(in_out("trajectory_cov.txt"), &o.trajectory_cov, &o.errors, [&] {
+      writeFileAtomic(in_out("trajectory_cov.txt"),
+                      trajectoryCovText(r.trajectory, r.trajectory_cov, cov_header));
+    });
+  }
   tryWrite(in_out("frames.csv"), &o.frames, &o.errors,
            [&] { writeFileAtomic(in_out("frames.csv"), framesCsv(r.frame_log)); });
   tryWrite(in_out("landmarks.ply"), &o.landmarks, &o.errors,
@@ -241,6 +304,9 @@ RunOutputs writeRunOutputs(const std::string& out_dir, const RunResult& r,
   nlohmann::json rep = makeRunReport(r, config, dataset, o.ate ? &*o.ate : nullptr);
   if (!gt_path.empty()) rep["ground_truth"] = gt_path;
   if (!eval_error.empty()) rep["eval_error"] = eval_error;
+  if (!r.trajectory_cov.empty()) rep["pose_covariance"] = poseCovarianceSummary(r.trajectory_cov);
+  if (extra.is_object())
+    for (const auto& [key, value] : extra.items()) rep[key] = value;
   if (r.mapper) {
     tryWrite(in_out("map.ply"), &o.map, &o.errors, [&] { r.mapper->writePly(in_out("map.ply")); });
     rep["mapping"] = mappingJson(r, o.map);
@@ -262,20 +328,20 @@ std::string partialReason(const RunResult& r) {
 std::string runSummary(const RunResult& r, const AteResult* ate) {
   char buf[512];
   std::string s;
-  std::snprintf(buf, sizeof(buf),
-                "frames: %zu processed of %zu, %zu with a pose, %d restart(s)%s\n"
-                "init: %s after %.2f s; wall %.1f s (%.1f fps), peak memory %.0f MiB\n",
-                r.frames_processed, r.frames_total, r.frames_with_pose, r.failures,
-                r.interrupted ? (r.error.empty() ? " [PARTIAL: interrupted]" : " [PARTIAL: error]") : "",
-                r.init_method.empty() ? "never" : r.init_method.c_str(), r.init_time_s, r.wall_s,
-                r.wall_s > 0 ? r.frames_processed / r.wall_s : 0.0, r.peak_memory_mib);
+  std::snprintf(
+      buf, sizeof(buf),
+      "frames: %zu processed of %zu, %zu with a pose, %d restart(s)%s\n"
+      "init: %s after %.2f s; wall %.1f s (%.1f fps), peak memory %.0f MiB\n",
+      r.frames_processed, r.frames_total, r.frames_with_pose, r.failures,
+      r.interrupted ? (r.error.empty() ? " [PARTIAL: interrupted]" : " [PARTIAL: error]") : "",
+      r.init_method.empty() ? "never" : r.init_method.c_str(), r.init_time_s, r.wall_s,
+      r.wall_s > 0 ? r.frames_processed / r.wall_s : 0.0, r.peak_memory_mib);
   s += buf;
   if (r.time_offset_estimated || r.time_offset_known_s != 0.0) {
-    std::snprintf(buf, sizeof(buf),
-                  "camera-IMU time offset: %+.2f ms (%s), right camera delay %+.2f ms\n",
-                  1e3 * (r.time_offset_known_s + r.time_offset_s),
-                  r.time_offset_estimated ? "estimated online" : "given",
-                  1e3 * r.right_trigger_offset_s);
+    std::snprintf(
+        buf, sizeof(buf), "camera-IMU time offset: %+.2f ms (%s), right camera delay %+.2f ms\n",
+        1e3 * (r.time_offset_known_s + r.time_offset_s),
+        r.time_offset_estimated ? "estimated online" : "given", 1e3 * r.right_trigger_offset_s);
     s += buf;
   }
   s += std::string("status: ") + (r.success ? "SUCCESS" : "FAILED") +
@@ -286,9 +352,9 @@ std::string runSummary(const RunResult& r, const AteResult* ate) {
   for (size_t i = 0; i < h.reasons.size(); ++i) s += (i ? "; " : " (") + h.reasons[i];
   s += h.reasons.empty() ? "\n" : ")\n";
   if (h.has_ground_truth) {
-    std::snprintf(buf, sizeof(buf),
-                  "ground truth: ATE %.4f m over a %.1f m path (%.2f%%, %s)\n", h.ate_rmse_m,
-                  h.gt_path_m, 100.0 * h.relative_ate, h.ground_truth_ok ? "ok" : "BROKEN");
+    std::snprintf(buf, sizeof(buf), "ground truth: ATE %.4f m over a %.1f m path (%.2f%%, %s)\n",
+                  h.ate_rmse_m, h.gt_path_m, 100.0 * h.relative_ate,
+                  h.ground_truth_ok ? "ok" : "BROKEN");
     s += buf;
   }
   if (ate) {

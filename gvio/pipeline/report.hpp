@@ -21,7 +21,8 @@ nlohmann::json makeRunReport(const RunResult& r, const ConfigSchema& config,
 
 struct RunOutputs {
   // Paths written ("" if not).
-  std::string trajectory, report, config, eval_json, plot, map, frames, landmarks, html;
+  std::string trajectory, report, config, eval_json, plot, map, frames, landmarks, html,
+      trajectory_cov;
   std::optional<AteResult> ate;
   // Files that could not be written (full disk, folder not writable), one message each
   // naming the file; their paths above stay "".
@@ -37,6 +38,17 @@ std::string framesCsv(const std::vector<FrameRecord>& frames);
 // float x y z per vertex, sorted by landmark id.
 void writeLandmarksPly(const std::string& path, const std::unordered_map<int64_t, Vec3>& lms);
 
+// trajectory_cov.txt: one row per pose of trajectory.txt (same order and stamps): t[s] then
+// the 21 entries of the upper triangle of the pose's 6x6 covariance, row by row (c00 c01 ..
+// c05 c11 .. c15 .. c55) over (x, y, z, rx, ry, rz): position in m^2, rotation in rad^2, both
+// perturbations in the world frame (p = p_est + dp, R = Exp(dtheta) R_est); "nan" where the
+// back-end gave none. Comment lines start with '#'.
+std::string trajectoryCovText(const std::vector<StampedPose>& poses, const std::vector<Mat6>& cov,
+                              const std::vector<std::string>& header);
+// report.json's "pose_covariance": poses with a covariance, median and max of the position
+// sigma sqrt(trace C_pp) (m) and of the rotation sigma sqrt(trace C_rr) (deg).
+nlohmann::json poseCovarianceSummary(const std::vector<Mat6>& cov);
+
 // Why a partial run stopped: the error that ended it, or the interruption (SIGINT/SIGTERM).
 std::string partialReason(const RunResult& r);
 
@@ -44,9 +56,11 @@ std::string partialReason(const RunResult& r);
 // and in the report, never lose the trajectory). Every file goes through AtomicFile
 // (gvio/core/atomic_file.hpp); one that fails is listed in `errors` (and in report.json's
 // "write_errors" when that one can still be written), the others are still written.
+// `extra`'s keys are added to report.json (gvio ros: "ros").
 RunOutputs writeRunOutputs(const std::string& out_dir, const RunResult& r,
                            const ConfigSchema& config, const std::string& dataset,
-                           const std::string& gt_path);
+                           const std::string& gt_path,
+                           const nlohmann::json& extra = nlohmann::json::object());
 
 // A short human summary: frames, success, ATE, the main timers.
 std::string runSummary(const RunResult& r, const AteResult* ate);

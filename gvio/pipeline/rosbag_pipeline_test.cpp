@@ -14,6 +14,7 @@
 #include "gvio/pipeline/runner.hpp"
 #include "gvio/pipeline/system_config.hpp"
 #include "gvio/sim/simulator.hpp"
+#include "gvio_testing/sim_sequence.hpp"
 
 namespace gvio {
 namespace {
@@ -23,23 +24,10 @@ TEST(RosbagPipeline, SimulatedBagRunsLikeItsAslFolder) {
   if (!rosbagSupported()) GTEST_SKIP() << "built without the ROS 1 bag libraries";
   const fs::path root = fs::temp_directory_path() / ("gvio_bag_e2e_" + std::to_string(::getpid()));
   fs::remove_all(root);
-  // The rendered sequence is cached in the build tree (as pipeline_test.cpp does); each
-  // process renders into a private folder and publishes it with an atomic rename.
   sim::SimOptions o;
   o.seed = 5;
   o.duration_s = 8.0;
-  const fs::path cache = fs::path(GVIO_BINARY_DIR) / "test_data" / "room_8s_seed5_bag";
-  if (!fs::exists(cache / "mav0/cam1/data.csv")) {
-    fs::create_directories(cache.parent_path());
-    const fs::path tmp = cache.string() + ".tmp" + std::to_string(::getpid());
-    fs::remove_all(tmp);
-    o.out_dir = tmp.string();
-    sim::simulate(o);
-    std::error_code ec;
-    fs::rename(tmp, cache, ec);
-    if (ec) fs::remove_all(tmp);  // another process won the race
-  }
-  o.out_dir = cache.string();
+  o.out_dir = test_support::ensureSequence("room_8s_seed5_bag", o);
   RosbagWriteOptions w;
   w.compression = "lz4";
   const std::string bag = (root / "bag" / "sequence.bag").string();
@@ -59,7 +47,8 @@ TEST(RosbagPipeline, SimulatedBagRunsLikeItsAslFolder) {
   ASSERT_TRUE(rb.success) << rb.frames_with_pose << "/" << rb.frames_total;
   EXPECT_EQ(rb.frames_processed, ra.frames_processed);
   const AteResult ate_a = evaluateAte(readTrajectory(*asl_reader.groundTruthPath()), ra.trajectory);
-  const AteResult ate_b = evaluateAte(readTrajectory(*bag_reader->groundTruthPath()), rb.trajectory);
+  const AteResult ate_b =
+      evaluateAte(readTrajectory(*bag_reader->groundTruthPath()), rb.trajectory);
   std::printf("8 s room: ATE from the ASL folder %.5f m, from the lz4 bag %.5f m (%zu poses)\n",
               ate_a.trans_m.rmse, ate_b.trans_m.rmse, ate_b.matched);
   EXPECT_LT(ate_b.trans_m.rmse, 0.05);
@@ -68,7 +57,9 @@ TEST(RosbagPipeline, SimulatedBagRunsLikeItsAslFolder) {
   double worst = 0;
   for (size_t i = 0; i < ra.trajectory.size(); ++i) {
     EXPECT_EQ(ra.trajectory[i].t, rb.trajectory[i].t);
-    worst = std::max(worst, (ra.trajectory[i].T_w_b.translation() - rb.trajectory[i].T_w_b.translation()).norm());
+    worst = std::max(
+        worst,
+        (ra.trajectory[i].T_w_b.translation() - rb.trajectory[i].T_w_b.translation()).norm());
   }
   EXPECT_LT(worst, 1e-9);
   fs::remove_all(root);
@@ -78,8 +69,11 @@ TEST(RosbagPipeline, SimulatedBagRunsLikeItsAslFolder) {
 // configs/ and hold the published values (TUM-VI's checked against the shared fixture copy).
 TEST(DatasetPresets, LoadAndPointAtTheirCalibrations) {
   const std::string configs = std::string(GVIO_SOURCE_DIR) + "/configs";
-  for (const auto& [file, format] : {std::pair{"tumvi.yaml", "tumvi"}, {"4seasons.yaml", "4seasons"},
-                                     {"viode.yaml", "rosbag"}, {"euroc.yaml", "auto"}, {"sim.yaml", "auto"}}) {
+  for (const auto& [file, format] : {std::pair{"tumvi.yaml", "tumvi"},
+                                     {"4seasons.yaml", "4seasons"},
+                                     {"viode.yaml", "rosbag"},
+                                     {"euroc.yaml", "auto"},
+                                     {"sim.yaml", "auto"}}) {
     SystemConfig c;
     ASSERT_NO_THROW(loadSystemConfig(&c, configs + "/" + file, {})) << file;
     EXPECT_EQ(c.dataset.format, format) << file;
@@ -98,8 +92,8 @@ TEST(DatasetPresets, LoadAndPointAtTheirCalibrations) {
   SystemConfig tum;
   loadSystemConfig(&tum, configs + "/tumvi.yaml", {});
   const StereoCalibration t = readKalibrCamchain(configs + "/" + tum.dataset.calibration);
-  const StereoCalibration ref =
-      readKalibrCamchain(std::string(GVIO_SHARED_DIR) + "/fixtures/calib/tum_vi/kalibr_imucam_chain.yaml");
+  const StereoCalibration ref = readKalibrCamchain(
+      std::string(GVIO_SHARED_DIR) + "/fixtures/calib/tum_vi/kalibr_imucam_chain.yaml");
   for (int i = 0; i < 2; ++i) {
     EXPECT_EQ(t.camera(i).params(), ref.camera(i).params());
     EXPECT_LT((t.T_b_c(i).matrix() - ref.T_b_c(i).matrix()).norm(), 1e-15);

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <condition_variable>
 #include <functional>
+#include <limits>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -77,14 +78,20 @@ class SegmentStitcher {
 
 class BackendWorker {
  public:
-  BackendWorker(const SystemConfig& cfg, const RigCalibration& rig, RunResult* result)
-      : cfg_(cfg), est_(rig, cfg.backend), result_(result) {
+  BackendWorker(const SystemConfig& cfg, const RigCalibration& rig, RunResult* result,
+                FrameCallback callback = {}, FrameCallbackOptions callback_options = {})
+      : cfg_(cfg),
+        est_(rig, cfg.backend),
+        result_(result),
+        callback_(std::move(callback)),
+        callback_options_(callback_options) {
     stitcher_.startSegment();
     result_->segments = 1;
   }
 
   void process(const BackendItem& item) {
     for (const ImuSample& s : item.imu) {
+      if (last_imu_t_ >= 0 && s.t < last_imu_t_) timeWentBack("IMU", nsToSec(last_imu_t_ - s.t));
       if (last_imu_t_ >= 0 && nsToSec(s.t - last_imu_t_) > cfg_.pipeline.max_time_gap_s)
         restart("IMU gap of " + std::to_string(nsToSec(s.t - last_imu_t_)) + " s");
       last_imu_t_ = s.t;
@@ -93,6 +100,8 @@ class BackendWorker {
     if (!item.has_frame) return;
     const FrameObservations& obs = item.obs;
     if (first_frame_t_ < 0) first_frame_t_ = obs.t;
+    if (last_frame_t_ >= 0 && obs.t <= last_frame_t_)
+      timeWentBack("frame", nsToSec(last_frame_t_ - obs.t));
     if (last_frame_t_ >= 0 && nsToSec(obs.t - last_frame_t_) > cfg_.pipeline.max_time_gap_s)
       restart("frame gap of " + std::to_string(nsToSec(obs.t - last_frame_t_)) + " s");
     last_frame_t_ = obs.t;
@@ -118,6 +127,8 @@ class BackendWorker {
       }
       rec.has_pose = true;
       result_->trajectory.push_back({obs.t, stitcher_.apply(s.T_w_b)});
+      if (cfg_.pipeline.pose_covariance || (callback_ && callback_options_.covariance))
+        poseCovariance(s);
       if (++posed_frames_ % kLandmarkEvery == 0) recordLandmarks();
       result_->time_offset_s = est_.timeOffset();
       result_->right_trigger_offset_s = est_.rightTriggerOffset();
@@ -140,6 +151,7 @@ class BackendWorker {
     }
     rec.restart = result_->failures != failures_before;
     result_->frame_log.push_back(rec);
+    if (callback_) notify(rec, s, st);
     std::lock_guard<std::mutex> lock(bias_mutex_);
     bias_after_.push_back(b_g_);
     bias_cv_.notify_all();
@@ -190,6 +202,70 @@ class BackendWorker {
   }
 
  private:
+  // The frame's outcome for the frame callback (gvio ros), in the stitched frame.
+  void notify(const FrameRecord& rec, const State& s, EstimatorStatus st) {
+    FrameUpdate u;
+    u.t = rec.t;
+    u.has_pose = rec.has_pose;
+    u.status = st == EstimatorStatus::kUninitialized ? "initializing" : toString(st);
+    u.restart = rec.restart;
+    u.failures = result_->failures;
+    u.segments = result_->segments;
+    u.frames_processed = result_->frame_log.size();
+    u.frames_with_pose = result_->trajectory.size();
+    u.frontend = rec.frontend;
+    u.backend_ms = rec.backend_ms;
+    if (rec.has_pose) {
+      // The correction that placed this pose (a restart after it changes it only at the
+      // next segment's first pose).
+      const SE3& fix = stitcher_.transform();
+      u.T_w_b = result_->trajectory.back().T_w_b;
+      u.v_w = fix.rotation() * s.v_w;
+      u.b_g = s.b_g;
+      u.b_a = s.b_a;
+      if (callback_options_.covariance && last_cov_.allFinite()) {
+        u.covariance = last_cov_;
+        u.has_covariance = true;
+      }
+    }
+    if (callback_options_.landmarks && est_.initialized()) {
+      const SE3& fix = stitcher_.transform();
+      for (const auto& [id, p_w] : est_.landmarkPositions(kLandmarkMinFrames))
+        if (p_w.allFinite()) u.landmarks.push_back(fix * p_w);
+    }
+    callback_(u);
+  }
+
+  // The latest pose's covariance in the stitched world frame (last_cov_, NaN when the
+  // back-end has none), appended to trajectory_cov with pipeline.pose_covariance.
+  void poseCovariance(const State& s) {
+    Mat6 C;
+    last_cov_.setConstant(std::numeric_limits<double>::quiet_NaN());
+    if (est_.latestPoseCovariance(&C)) {
+      // (dt_w, dphi_b) in the estimator's world -> (dt, dtheta) both in the stitched world.
+      const Mat3 R_fix = stitcher_.transform().rotation();
+      Mat6 J = Mat6::Zero();
+      J.topLeftCorner<3, 3>() = R_fix;
+      J.bottomRightCorner<3, 3>() = R_fix * s.T_w_b.rotation();
+      last_cov_ = J * C * J.transpose();
+    }
+    if (cfg_.pipeline.pose_covariance) result_->trajectory_cov.push_back(last_cov_);
+  }
+
+  // Stamps that go back (a replayed recording looping, a restarted driver): the estimator
+  // cannot integrate backwards; it starts from scratch in a new stitched segment.
+  void timeWentBack(const char* stream, double by_s) {
+    const std::string why =
+        std::string(stream) + " time went back by " + std::to_string(by_s) + " s";
+    if (est_.initialized()) {
+      restart(why);
+    } else {
+      spdlog::warn("{}: the estimator starts again", why);
+      est_.reset();
+    }
+    last_imu_t_ = last_frame_t_ = -1;
+  }
+
   // A tracking loss (`lost`) may continue from the last state in the same world frame
   // (pipeline.restart_continue); anything else starts from scratch in a stitched segment.
   void restart(const std::string& why, bool lost = false) {
@@ -235,6 +311,9 @@ class BackendWorker {
   const SystemConfig& cfg_;
   Estimator est_;
   RunResult* result_;
+  FrameCallback callback_;
+  FrameCallbackOptions callback_options_;
+  Mat6 last_cov_ = Mat6::Constant(std::numeric_limits<double>::quiet_NaN());
   SegmentStitcher stitcher_;
   TimeNs last_imu_t_ = -1, last_frame_t_ = -1, first_frame_t_ = -1;
   int poor_frames_ = 0;
@@ -284,6 +363,11 @@ size_t framesToRun(const PipelineConfig& pc, const DatasetReader& reader) {
                                 std::to_string(reader.numFrames()) + " stereo frames");
   if (pc.gyro_bias_lag_frames < 1)
     throw std::invalid_argument("pipeline.gyro_bias_lag_frames must be >= 1");
+  if (reader.live()) {  // until the source closes (or max_frames)
+    if (pc.start_frame > 0)
+      throw std::invalid_argument("pipeline.start_frame does not apply to a live source");
+    return pc.max_frames > 0 ? size_t(pc.max_frames) : std::numeric_limits<size_t>::max();
+  }
   const size_t available =
       reader.numFrames() > size_t(pc.start_frame) ? reader.numFrames() - pc.start_frame : 0;
   return pc.max_frames > 0 ? std::min<size_t>(available, pc.max_frames) : available;
@@ -294,6 +378,7 @@ void finishResult(RunResult& result, const PipelineConfig& pc, const Frontend& f
                   const TimerRegistry& pipeline_timers, const DatasetReader& reader,
                   std::chrono::steady_clock::time_point t_start) {
   result.frames_with_pose = result.trajectory.size();
+  if (reader.live()) result.frames_total = result.frames_processed;  // what the source gave
   result.frontend = frontend.totalStats();
   result.timers.merge(frontend.timers());  // already named "frontend.*"
   result.timers.merge(pipeline_timers, "pipeline.");
@@ -426,7 +511,7 @@ RunResult Runner::run(DatasetReader& reader, const std::atomic<bool>* stop) {
   if (cfg_.mapping.enabled)
     result.mapper =
         std::make_shared<GaussianMapper>(cfg_.mapping, cfg_.frontend, rig_.stereo, learned_stereo_);
-  BackendWorker backend(cfg_, rig_, &result);
+  BackendWorker backend(cfg_, rig_, &result, frame_callback_, frame_callback_options_);
   BoundedQueue<BackendItem> queue(pc.queue_capacity);
   std::thread backend_thread;
   if (pc.threaded) {
@@ -457,11 +542,11 @@ RunResult Runner::run(DatasetReader& reader, const std::atomic<bool>* stop) {
     }
   };
 
-  ProgressBar progress(result.frames_total, pc.progress);
+  ProgressBar progress(result.frames_total, pc.progress && !reader.live());
   FrameFeeder feeder{pc, rig_.stereo, frontend, backend, result, deliver, progress};
   // Image decoding on its own thread, ahead of the front-end (gone before reader.warnings()).
   std::unique_ptr<PrefetchReader> prefetch;
-  if (pc.prefetch_frames > 0)
+  if (pc.prefetch_frames > 0 && !reader.live())  // a live source's images are decoded
     prefetch = std::make_unique<PrefetchReader>(reader, static_cast<size_t>(pc.prefetch_frames));
   DatasetReader& source = prefetch ? static_cast<DatasetReader&>(*prefetch) : reader;
   feedEvents(source, feeder, backend, result, stop);

@@ -32,14 +32,16 @@ void bindSystemConfig(ConfigSchema& s, SystemConfig* c) {
   s.add("pipeline.lost_frames", &p.lost_frames, "consecutive poor frames that declare loss",
         Range::between(1, 100000));
   s.add("pipeline.max_time_gap_s", &p.max_time_gap_s,
-        "a longer gap between frames or IMU samples restarts the estimator (s)",
-        Range::above(0));
+        "a longer gap between frames or IMU samples restarts the estimator (s)", Range::above(0));
   s.add("pipeline.restart_continue", &p.restart_continue,
         "after a tracking loss, restart from the last state propagated by the IMU (same world "
         "frame) instead of re-initializing and stitching");
   s.add("pipeline.success_min_ratio", &p.success_min_ratio,
         "a run succeeds if it has poses for at least this fraction of its frames",
         Range::between(0, 1));
+  s.add("pipeline.pose_covariance", &p.pose_covariance,
+        "compute each pose's 6x6 covariance (trajectory_cov.txt; one linearization and "
+        "Cholesky of the window a frame)");
   s.add("pipeline.health.max_speed_mps", &p.health.max_speed_mps,
         "report health: diverged when the trajectory moves faster than this (m/s)",
         Range::above(0));
@@ -59,8 +61,7 @@ void bindSystemConfig(ConfigSchema& s, SystemConfig* c) {
         "mapping: a frame is mapped after the camera moved this far since the last one (m)",
         Range::atLeast(0));
   s.add("pipeline.map_keyframe_angle_deg", &p.map_keyframe_angle_deg,
-        "mapping: ... or turned this much (deg)",
-        Range::between(0, 360));
+        "mapping: ... or turned this much (deg)", Range::between(0, 360));
   bindFrontendConfig(s, &c->frontend, "frontend");
   bindSearaftConfig(s, &c->searaft, "searaft");
   bindBackendConfig(s, &c->backend);

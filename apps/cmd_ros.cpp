@@ -1,0 +1,137 @@
+// gvio ros [--config FILE] [--set key=value ...] [--calibration CAMCHAIN.yaml] [--out DIR]
+//          [ROS arguments: topic:=/remapped __name:=gvio _param:=value]
+// The pipeline live on ROS 1 topics (gvio/ros/ros_node.hpp, docs/ros.md); on Ctrl-C (or
+// SIGTERM, or the master shutting the node down) it writes the outputs of `gvio run`.
+#include <cstdio>
+#include <filesystem>
+
+#include "apps/commands.hpp"
+#include "apps/learned_hooks.hpp"
+#include "apps/run_common.hpp"
+#include "gvio/core/atomic_file.hpp"
+#include "gvio/ros/ros_node.hpp"
+
+namespace gvio::cli {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct RosRequest {
+  std::string preset, calibration, out_dir;
+  std::vector<std::string> overrides;
+  bool print_config = false;
+};
+
+// A relative path as given, else in the presets' folder (as dataset.calibration is for `run`).
+std::string resolveFile(const std::string& p, const std::string& what) {
+  if (p.empty() || fs::exists(p)) return p;
+  const fs::path in_configs = fs::path(configDir()) / p;
+  if (fs::path(p).is_relative() && fs::exists(in_configs)) return in_configs.string();
+  throw std::runtime_error(p + ": not found (" + what + ")");
+}
+
+// The camchain's rig, with the IMU from dataset.imu_calibration, else imu.yaml beside the
+// camchain, else gvio's defaults; dataset.imu_* values replace the noise either way.
+ImuCalibration imuCalibration(const DatasetConfig& d, const std::string& camchain) {
+  ImuCalibration imu;
+  std::string path = resolveFile(d.imu_calibration, "dataset.imu_calibration");
+  if (path.empty() && !camchain.empty()) {
+    const fs::path beside = fs::path(camchain).parent_path() / "imu.yaml";
+    if (fs::is_regular_file(beside)) path = beside.string();
+  }
+  if (!path.empty()) {
+    imu = readKalibrImu(path);
+  } else {
+    std::fprintf(stderr,
+                 "gvio ros: note: no IMU calibration (dataset.imu_calibration); using the "
+                 "default noise values unless dataset.imu_* set them\n");
+  }
+  applyImuNoise(d, &imu);
+  return imu;
+}
+
+void runRos(const RosRequest& req, const std::vector<std::string>& ros_args, ExitCode* rc) {
+  for (const std::string& a : ros_args)
+    if (a.find(":=") == std::string::npos)
+      throw std::runtime_error("unexpected argument '" + a +
+                               "' (ROS arguments look like name:=value)");
+  SystemConfig cfg;
+  RosConfig rcfg;
+  ConfigSchema schema;
+  bindSystemConfig(schema, &cfg);
+  bindRosConfig(schema, &rcfg, "ros");
+  if (req.print_config) {
+    if (!req.preset.empty()) schema.loadYamlFile(req.preset);
+    for (const auto& o : req.overrides) schema.applyOverride(o);
+    std::printf("%s", schema.toYaml().c_str());
+    return;
+  }
+  if (!rosNodeSupported()) rosInit({}, "gvio", nullptr);  // throws: what to install
+  const auto* stop = installStopHandler();
+  if (!rosInit(ros_args, "gvio", stop)) {
+    rc->value = 130;
+    return;
+  }
+  // Parameters first, the command line last: --config and --set win over the launch file's.
+  const RosParams params = rosPrivateParams(schema.keys());
+  std::string preset = !req.preset.empty() ? req.preset : params.config;
+  if (preset.empty()) {
+    const fs::path euroc = fs::path(configDir()) / "euroc.yaml";
+    if (fs::exists(euroc)) preset = euroc.string();
+  }
+  if (!preset.empty()) schema.loadYamlFile(resolveFile(preset, "--config"));
+  for (const auto& o : params.overrides) schema.applyOverride(o);
+  for (const auto& o : req.overrides) schema.applyOverride(o);
+  const std::string out_dir = !req.out_dir.empty() ? req.out_dir : params.out;
+  if (!out_dir.empty()) ensureWritableDir(out_dir, "--out folder");
+  std::string camchain = !req.calibration.empty() ? req.calibration : params.calibration;
+  if (camchain.empty()) camchain = cfg.dataset.calibration;
+  camchain = resolveFile(camchain, "--calibration");
+  const ImuCalibration imu = imuCalibration(cfg.dataset, camchain);
+  std::optional<RigCalibration> rig;
+  if (!camchain.empty()) rig = RigCalibration{readKalibrCamchain(camchain), imu};
+
+  const LearnedHooks learned = learnedHooks(cfg.searaft);
+  RosSession session = runRosSession(
+      cfg, rcfg, rig, imu, [&](Runner& r) { r.setLearned(learned.stereo, learned.temporal); },
+      stop);
+  RunOutcome o;
+  o.result = std::move(session.result);
+  o.preset_used = preset;
+  for (const auto& w : o.result.dataset_warnings)
+    std::fprintf(stderr, "gvio ros: warning: %s\n", w.c_str());
+  if (out_dir.empty()) {
+    std::fprintf(stderr, "gvio ros: note: no --out folder, nothing written\n");
+  } else {
+    nlohmann::json extra;
+    extra["ros"] = session.report;
+    const DatasetConfig& d = cfg.dataset;
+    o.outputs =
+        writeRunOutputs(out_dir, o.result, schema,
+                        "ros:" + d.cam0_topic + "," + d.cam1_topic + "," + d.imu_topic, "", extra);
+    if (!o.outputs.report.empty()) writeHtmlInto(out_dir, &o.outputs);
+  }
+  rc->value = reportOutcome(o, "gvio ros: ");
+}
+
+}  // namespace
+
+void addRos(CLI::App& app, ExitCode* rc) {
+  auto* cmd = app.add_subcommand(
+      "ros", "run live on ROS 1 camera and IMU topics, publish odometry (docs/ros.md)");
+  auto req = std::make_shared<RosRequest>();
+  cmd->add_option("--config", req->preset,
+                  "YAML preset (default: ~config, else configs/euroc.yaml)");
+  cmd->add_option("--set", req->overrides, "override a parameter: key=value (repeatable)");
+  cmd->add_option("--calibration", req->calibration,
+                  "Kalibr camchain (default: ~calibration, dataset.calibration, else the "
+                  "CameraInfo topics)");
+  cmd->add_option("--out", req->out_dir,
+                  "write trajectory.txt, report.json, ... here when the node stops");
+  cmd->add_flag("--print-config", req->print_config, "print the resolved configuration and exit");
+  cmd->allow_extras();  // ROS remappings and special arguments
+  cmd->callback([cmd, req, rc] { runRos(*req, cmd->remaining(), rc); });
+}
+
+}  // namespace gvio::cli
