@@ -45,6 +45,7 @@ namespace gvio {
 struct VisualTerm;
 struct DensePrior;
 struct WindowSolverWorkspace;
+class WindowSolver;
 
 struct State {
   TimeNs t = 0;
@@ -130,9 +131,13 @@ class Estimator {
   std::vector<std::pair<int64_t, Vec3>> landmarkPositions(int min_frames = 1) const;
   // 6x6 covariance of the latest pose in the tangent (dt_w, dphi_b), R = R_est Exp(dphi),
   // from the window's Gauss-Newton Hessian at the current estimate (robustified Jacobians,
-  // landmarks Schur-eliminated, prior included). Computed on demand (~10 ms for 25 states).
-  // False when unavailable (not initialized, singular).
+  // landmarks Schur-eliminated, prior included). Computed on demand: with the gvio engine by
+  // WindowSolver::marginalCovariance (one linearization and one Cholesky), with Ceres by its
+  // Jacobian and a dense inverse (~10 ms for 25 states). False when unavailable (not
+  // initialized, singular).
   bool latestPoseCovariance(Eigen::Matrix<double, 6, 6>* cov);
+  // The same through Ceres whatever the engine (the reference of the fast path's test).
+  bool poseCovarianceCeres(Eigen::Matrix<double, 6, 6>* cov);
 
   struct FrameState;
   struct Landmark;
@@ -161,7 +166,8 @@ class Estimator {
   void solve();
   void solve(const SolveLimits& lim);
   void solveWindow(const SolveLimits& lim);  // with WindowSolver (backend.solver.engine = gvio)
-  void solveCeres(const SolveLimits& lim);   // with Ceres (backend.solver.engine = ceres)
+  void fillWindowSolver(WindowSolver* ws, std::vector<std::unique_ptr<ceres::CostFunction>>* owned);
+  void solveCeres(const SolveLimits& lim);  // with Ceres (backend.solver.engine = ceres)
   // Every residual block of the window (prior, IMU, bias walk, zero motion, visual), handed to
   // `add` with its loss (nullptr unless with_loss, visual only) and parameter blocks; `add`
   // takes ownership of the cost. One list for both solver engines.

@@ -323,6 +323,22 @@ void Estimator::marginalizeOldest() {
 
 bool Estimator::latestPoseCovariance(Eigen::Matrix<double, 6, 6>* cov) {
   if (!initialized_ || window_.empty()) return false;
+  if (cfg_.solver_engine != "gvio") return poseCovarianceCeres(cov);
+  ScopedTimer timer(&timers_, "pose_covariance");
+  WindowSolver ws;
+  std::vector<std::unique_ptr<ceres::CostFunction>> owned;
+  fillWindowSolver(&ws, &owned);
+  if (!solver_ws_) solver_ws_ = std::make_unique<WindowSolverWorkspace>();
+  Eigen::MatrixXd C;
+  if (!ws.marginalCovariance(2 * (int(window_.size()) - 1), 1, &C, solver_ws_.get())) return false;
+  *cov = C;
+  return true;
+}
+
+// The same from Ceres' Jacobian (backend.solver.engine = ceres, and the reference of
+// Estimator.FastPoseCovarianceEqualsTheCeresOne).
+bool Estimator::poseCovarianceCeres(Eigen::Matrix<double, 6, 6>* cov) {
+  if (!initialized_ || window_.empty()) return false;
   ceres::Problem::Options po;
   po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;

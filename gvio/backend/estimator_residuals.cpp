@@ -150,27 +150,34 @@ void Estimator::buildProblem(ceres::Problem* problem, bool with_loss) {
   });
 }
 
-void Estimator::solveWindow(const SolveLimits& lim) {
-  WindowSolver ws;
+// The window as a WindowSolver problem: states in window order (pose i is state 2i, its
+// speed-bias 2i + 1), then the time offsets; the cost functions go into *owned.
+void Estimator::fillWindowSolver(WindowSolver* ws,
+                                 std::vector<std::unique_ptr<ceres::CostFunction>>* owned) {
   std::unordered_map<const double*, int> index;
   for (auto& f : window_) {
-    index[f->pose.data()] = ws.addState(f->pose.data(), kPoseSize, pose_manifold_.get());
-    index[f->sb.data()] = ws.addState(f->sb.data(), kSpeedBiasSize);
+    index[f->pose.data()] = ws->addState(f->pose.data(), kPoseSize, pose_manifold_.get());
+    index[f->sb.data()] = ws->addState(f->sb.data(), kSpeedBiasSize);
   }
-  if (cfg_.time_offset_estimate) index[&td_.x] = ws.addState(&td_.x, 1);
-  if (estimatesRightOffset()) index[&dtr_.x] = ws.addState(&dtr_.x, 1);
-  std::vector<std::unique_ptr<ceres::CostFunction>> owned;
+  if (cfg_.time_offset_estimate) index[&td_.x] = ws->addState(&td_.x, 1);
+  if (estimatesRightOffset()) index[&dtr_.x] = ws->addState(&dtr_.x, 1);
   forEachResidual(true, [&](ceres::CostFunction* cost, ceres::LossFunction* loss,
                             const std::vector<double*>& params) {
-    owned.emplace_back(cost);
+    owned->emplace_back(cost);
     std::vector<int> ids;
     for (double* p : params) {
       auto it = index.find(p);
-      if (it == index.end()) it = index.emplace(p, -1 - ws.addLandmark(p)).first;  // inv depth
+      if (it == index.end()) it = index.emplace(p, -1 - ws->addLandmark(p)).first;  // inv depth
       ids.push_back(it->second);
     }
-    ws.addResidual(cost, loss, ids);
+    ws->addResidual(cost, loss, ids);
   });
+}
+
+void Estimator::solveWindow(const SolveLimits& lim) {
+  WindowSolver ws;
+  std::vector<std::unique_ptr<ceres::CostFunction>> owned;
+  fillWindowSolver(&ws, &owned);
   WindowSolverOptions o;
   o.max_iterations = lim.max_iterations;
   o.function_tolerance = cfg_.function_tolerance;

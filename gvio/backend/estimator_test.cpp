@@ -260,10 +260,19 @@ TEST(Estimator, LatestPoseNeesIsConsistent) {
   // covariance from the window's Hessian, sampled every 10th frame (0.5 s) after 1 s.
   std::vector<double> nees;
   int frame = 0;
+  double fast_ms = 0.0, ceres_ms = 0.0;
   backend_test::runEstimator(run, &est, [&](const State& s) {
     if (++frame % 10 != 0 || nsToSec(s.t) < 1.0) return;
-    Eigen::Matrix<double, 6, 6> C;
+    Eigen::Matrix<double, 6, 6> C, C_ceres;
+    const auto t0 = std::chrono::steady_clock::now();
     ASSERT_TRUE(est.latestPoseCovariance(&C));
+    const auto t1 = std::chrono::steady_clock::now();
+    ASSERT_TRUE(est.poseCovarianceCeres(&C_ceres));
+    fast_ms += std::chrono::duration<double, std::milli>(t1 - t0).count();
+    ceres_ms +=
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t1).count();
+    // The fast path (WindowSolver::marginalCovariance) is the Ceres-Jacobian one.
+    EXPECT_LT((C - C_ceres).norm(), 1e-6 * C_ceres.norm()) << C << "\n\n" << C_ceres;
     const State truth = backend_test::trueState(run, s.t);
     Vec6 e;
     e.head<3>() = truth.T_w_b.translation() - s.T_w_b.translation();
@@ -277,8 +286,10 @@ TEST(Estimator, LatestPoseNeesIsConsistent) {
   const double k = static_cast<double>(nees.size());
   const double lo = chi2Quantile(6.0 * k, -1.959964) / k;
   const double hi = chi2Quantile(6.0 * k, 1.959964) / k;
-  std::printf("average NEES %.2f over %zu samples; 95%% band [%.2f, %.2f] (6 dof)\n", mean,
-              nees.size(), lo, hi);
+  std::printf(
+      "average NEES %.2f over %zu samples; 95%% band [%.2f, %.2f] (6 dof); covariance "
+      "%.2f ms (Ceres path %.2f ms) a call\n",
+      mean, nees.size(), lo, hi, fast_ms / k, ceres_ms / k);
   // Measured 5.37 (band [4.79, 7.35]). It was 7.77 (overconfident) before the landmark budget
   // (landmark.max_per_frame): with every stereo feature a landmark it is 7.99 under the
   // current solver settings; 4.89 / 5.15 with a budget of 100 under the new / old solver.

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 namespace gvio {
@@ -260,15 +261,38 @@ void WindowSolver::buildNormalEquations(Eigen::MatrixXd* H, Eigen::VectorXd* g) 
 bool WindowSolver::dampedStep(const Eigen::MatrixXd& H, const Eigen::VectorXd& g, double radius,
                               Eigen::MatrixXd* Hd_out, Eigen::VectorXd* dx,
                               std::vector<double>* dl) const {
+  const size_t nl = landmarks_.size();
+  Eigen::MatrixXd& Hd = *Hd_out;
+  Eigen::VectorXd gs = g;
+  std::vector<double> hd(nl);
+  reduce(H, radius, &Hd, &gs, &hd);
+  Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> llt(Hd);
+  if (llt.info() != Eigen::Success) return false;
+  *dx = -llt.solve(gs);
+  if (!dx->allFinite()) return false;
+  for (size_t l = 0; l < nl; ++l) {
+    double s = gl_[l];
+    for (const Coupling& a : couple_[l])
+      s += a.w.dot(dx->segment(states_[a.state].offset, states_[a.state].tangent));
+    (*dl)[l] = -s / hd[l];
+  }
+  return true;
+}
+
+// The damped (radius finite) or plain (radius infinite) normal equations with the landmarks
+// eliminated: *Hd (lower triangle) and *gs, and each landmark's damped h_ll in *hd.
+void WindowSolver::reduce(const Eigen::MatrixXd& H, double radius, Eigen::MatrixXd* Hd_out,
+                          Eigen::VectorXd* gs_out, std::vector<double>* hd_out) const {
   const int n = dim_;
   const size_t nl = landmarks_.size();
   Eigen::MatrixXd& Hd = *Hd_out;
+  Eigen::VectorXd& gs = *gs_out;
+  std::vector<double>& hd = *hd_out;
   Hd = H;
   for (int i = 0; i < n; ++i) Hd(i, i) += lmDiagonal(H(i, i)) / radius;
-  Eigen::VectorXd gs = g;
-  std::vector<double> hd(nl);
   for (size_t l = 0; l < nl; ++l) {
     hd[l] = hll_[l] + lmDiagonal(hll_[l]) / radius;
+    if (std::isinf(radius) && !(hd[l] > 0.0)) continue;  // undamped and unconstrained
     const double inv = 1.0 / hd[l];
     for (const Coupling& a : couple_[l]) {
       const State& sa = states_[a.state];
@@ -285,17 +309,32 @@ bool WindowSolver::dampedStep(const Eigen::MatrixXd& H, const Eigen::VectorXd& g
       }
     }
   }
-  Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> llt(Hd);
+}
+
+bool WindowSolver::marginalCovariance(int first_state, int num_states, Eigen::MatrixXd* cov,
+                                      WindowSolverWorkspace* workspace) {
+  if (first_state < 0 || num_states < 1 || first_state + num_states > int(states_.size()))
+    return false;
+  WindowSolverWorkspace local;
+  WindowSolverWorkspace& ws = workspace ? *workspace : local;
+  ws.H.resize(dim_, dim_);
+  ws.Hd.resize(dim_, dim_);
+  Eigen::VectorXd g(dim_);
+  linearize();
+  buildNormalEquations(&ws.H, &g);
+  std::vector<double> hd(landmarks_.size());
+  reduce(ws.H, std::numeric_limits<double>::infinity(), &ws.Hd, &g, &hd);
+  Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> llt(ws.Hd);
   if (llt.info() != Eigen::Success) return false;
-  *dx = -llt.solve(gs);
-  if (!dx->allFinite()) return false;
-  for (size_t l = 0; l < nl; ++l) {
-    double s = gl_[l];
-    for (const Coupling& a : couple_[l])
-      s += a.w.dot(dx->segment(states_[a.state].offset, states_[a.state].tangent));
-    (*dl)[l] = -s / hd[l];
-  }
-  return true;
+  const int off = states_[first_state].offset;
+  const State& last = states_[first_state + num_states - 1];
+  const int k = last.offset + last.tangent - off;
+  Eigen::MatrixXd E = Eigen::MatrixXd::Zero(dim_, k);
+  E.block(off, 0, k, k).setIdentity();
+  const Eigen::MatrixXd X = llt.solve(E);  // the requested columns of the inverse
+  *cov = X.block(off, 0, k, k);
+  *cov = 0.5 * (*cov + cov->transpose()).eval();
+  return cov->allFinite();
 }
 
 // The linear model's cost decrease for the step: 1/2 |r + J d|^2 -> -(r.Jd + 1/2 |Jd|^2).

@@ -78,6 +78,14 @@ class WindowSolver {
   // 1/2 sum rho(|r|^2) at the current parameters.
   double cost() const;
 
+  // The covariance of the tangent of state blocks [first_state, first_state + num_states)
+  // (in the order they were added) at the current parameters: the inverse of the
+  // Gauss-Newton information (robustified Jacobians, landmarks eliminated, no damping),
+  // those blocks' rows and columns. One linearization and one Cholesky, as one iteration of
+  // solve(). False when the information is not positive definite.
+  bool marginalCovariance(int first_state, int num_states, Eigen::MatrixXd* cov,
+                          WindowSolverWorkspace* workspace = nullptr);
+
  private:
   struct State {
     double* x;
@@ -105,6 +113,8 @@ class WindowSolver {
   void buildNormalEquations(Eigen::MatrixXd* H, Eigen::VectorXd* g);
   bool dampedStep(const Eigen::MatrixXd& H, const Eigen::VectorXd& g, double radius,
                   Eigen::MatrixXd* Hd, Eigen::VectorXd* dx, std::vector<double>* dl) const;
+  void reduce(const Eigen::MatrixXd& H, double radius, Eigen::MatrixXd* Hd, Eigen::VectorXd* gs,
+              std::vector<double>* hd) const;
   double modelDecrease(const Eigen::VectorXd& dx, const std::vector<double>& dl) const;
   void applyStep(const Eigen::VectorXd& dx, const std::vector<double>& dl);
 
