@@ -213,7 +213,8 @@ class Node {
         latency_ms_.push_back(
             std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - *arrival)
                 .count());
-      if (u.has_pose) stamp_latency_ms_.push_back((ros::Time::now() - stamp).toSec() * 1e3);
+      const ros::Time now = ros::Time::now();  // 0 under /use_sim_time before a /clock
+      if (u.has_pose && !now.isZero()) stamp_latency_ms_.push_back((now - stamp).toSec() * 1e3);
     }
     ++frames_;
     if (rc_.landmarks_every > 0 && frames_ % rc_.landmarks_every == 0) publishLandmarks(u, stamp);
@@ -247,10 +248,8 @@ class Node {
     // ros::Time::now() - the image stamp: meaningful when both share a clock (a live rig, or
     // `rosbag play --clock` with /use_sim_time); otherwise null.
     nlohmann::json st = percentiles(stamp_latency_ms_);
-    const bool same_clock =
-        !stamp_latency_ms_.empty() &&
-        *std::min_element(stamp_latency_ms_.begin(), stamp_latency_ms_.end()) >= 0 &&
-        st["max"].get<double>() < 60e3;
+    const bool same_clock = !stamp_latency_ms_.empty() && st["median"].get<double>() >= 0.0 &&
+                            st["median"].get<double>() < 60e3;
     j["latency_from_stamp_ms"] = same_clock ? st : nlohmann::json(nullptr);
     return j;
   }
