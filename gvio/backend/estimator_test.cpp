@@ -9,6 +9,7 @@
 #include <limits>
 
 #include "gvio_testing/backend_sim.hpp"
+#include "gvio_testing/chi2.hpp"
 
 namespace gvio {
 namespace {
@@ -236,11 +237,8 @@ TEST(Estimator, MarginalizationPreservesTheOptimum) {
   }
 }
 
-// Wilson-Hilferty approximation of the chi-square quantile with n dof (z: normal quantile).
-double chi2Quantile(double n, double z) {
-  const double a = 2.0 / (9.0 * n);
-  return n * std::pow(1.0 - a + z * std::sqrt(a), 3.0);
-}
+// The NEES bands (Wilson-Hilferty chi-square quantiles: gvio_testing/chi2.hpp).
+using test_support::chi2Quantile;
 
 TEST(Estimator, LatestPoseNeesIsConsistent) {
   SimOptions o;
