@@ -9,6 +9,7 @@
 #include "apps/learned_hooks.hpp"
 #include "apps/run_common.hpp"
 #include "gvio/core/atomic_file.hpp"
+#include "gvio/io/dataset_open.hpp"
 #include "gvio/ros/ros_node.hpp"
 
 namespace gvio::cli {
@@ -22,34 +23,6 @@ struct RosRequest {
   std::vector<std::string> overrides;
   bool print_config = false;
 };
-
-// A relative path as given, else in the presets' folder (as dataset.calibration is for `run`).
-std::string resolveFile(const std::string& p, const std::string& what) {
-  if (p.empty() || fs::exists(p)) return p;
-  const fs::path in_configs = fs::path(configDir()) / p;
-  if (fs::path(p).is_relative() && fs::exists(in_configs)) return in_configs.string();
-  throw std::runtime_error(p + ": not found (" + what + ")");
-}
-
-// The camchain's rig, with the IMU from dataset.imu_calibration, else imu.yaml beside the
-// camchain, else gvio's defaults; dataset.imu_* values replace the noise either way.
-ImuCalibration imuCalibration(const DatasetConfig& d, const std::string& camchain) {
-  ImuCalibration imu;
-  std::string path = resolveFile(d.imu_calibration, "dataset.imu_calibration");
-  if (path.empty() && !camchain.empty()) {
-    const fs::path beside = fs::path(camchain).parent_path() / "imu.yaml";
-    if (fs::is_regular_file(beside)) path = beside.string();
-  }
-  if (!path.empty()) {
-    imu = readKalibrImu(path);
-  } else {
-    std::fprintf(stderr,
-                 "gvio ros: note: no IMU calibration (dataset.imu_calibration); using the "
-                 "default noise values unless dataset.imu_* set them\n");
-  }
-  applyImuNoise(d, &imu);
-  return imu;
-}
 
 void runRos(const RosRequest& req, const std::vector<std::string>& ros_args, ExitCode* rc) {
   for (const std::string& a : ros_args)
@@ -67,7 +40,6 @@ void runRos(const RosRequest& req, const std::vector<std::string>& ros_args, Exi
     std::printf("%s", schema.toYaml().c_str());
     return;
   }
-  if (!rosNodeSupported()) rosInit({}, "gvio", nullptr);  // throws: what to install
   const auto* stop = installStopHandler();
   if (!rosInit(ros_args, "gvio", stop)) {
     rc->value = 130;
@@ -80,15 +52,22 @@ void runRos(const RosRequest& req, const std::vector<std::string>& ros_args, Exi
     const fs::path euroc = fs::path(configDir()) / "euroc.yaml";
     if (fs::exists(euroc)) preset = euroc.string();
   }
-  if (!preset.empty()) schema.loadYamlFile(resolveFile(preset, "--config"));
+  if (!preset.empty()) schema.loadYamlFile(resolveConfigPath(preset, configDir(), "--config"));
   for (const auto& o : params.overrides) schema.applyOverride(o);
   for (const auto& o : req.overrides) schema.applyOverride(o);
   const std::string out_dir = !req.out_dir.empty() ? req.out_dir : params.out;
   if (!out_dir.empty()) ensureWritableDir(out_dir, "--out folder");
   std::string camchain = !req.calibration.empty() ? req.calibration : params.calibration;
   if (camchain.empty()) camchain = cfg.dataset.calibration;
-  camchain = resolveFile(camchain, "--calibration");
-  const ImuCalibration imu = imuCalibration(cfg.dataset, camchain);
+  camchain = resolveConfigPath(camchain, configDir(), "--calibration");
+  // dataset.imu_calibration, else the imu.yaml beside the camchain, else the defaults.
+  std::vector<std::string> beside;
+  if (!camchain.empty()) beside.push_back((fs::path(camchain).parent_path() / "imu.yaml").string());
+  const ImuCalibration imu = imuCalibrationFor(cfg.dataset, configDir(), beside);
+  if (cfg.dataset.imu_calibration.empty() && (beside.empty() || !fs::is_regular_file(beside[0])))
+    std::fprintf(stderr,
+                 "gvio ros: note: no IMU calibration (dataset.imu_calibration); using the "
+                 "default noise values unless dataset.imu_* set them\n");
   std::optional<RigCalibration> rig;
   if (!camchain.empty()) rig = RigCalibration{readKalibrCamchain(camchain), imu};
 

@@ -6,6 +6,7 @@
 // Paper eq. 1-3 and 8: KLT observations carry Sigma_obs; learned/dense right matches carry
 // Sigma_pro = Sigma_obs + lambda * sigma_hat^2 * I.
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "gvio/core/lie.hpp"
@@ -23,6 +24,15 @@ struct ImuSample {
 // skip such samples with a warning, like NaN ones.
 inline bool imuPlausible(const Vec3& gyro, const Vec3& accel) {
   return gyro.allFinite() && accel.allFinite() && gyro.norm() <= 1e3 && accel.norm() <= 1e4;
+}
+
+// What makes a sample unusable, "" if nothing: "with NaN/inf values" or "with implausible
+// values (...)" (readers say "<stream>: samples <this>, skipped").
+inline std::string imuSampleProblem(const ImuSample& s) {
+  if (!s.gyro.allFinite() || !s.accel.allFinite()) return "with NaN/inf values";
+  if (!imuPlausible(s.gyro, s.accel))
+    return "with implausible values (|w| > 1000 rad/s or |a| > 10000 m/s^2)";
+  return "";
 }
 
 // Where the right-image observation came from.

@@ -13,24 +13,28 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::string resolve(const std::string& p, const std::string& config_dir, const std::string& key) {
-  if (p.empty()) return "";
-  if (fs::exists(p)) return p;
-  if (!config_dir.empty() && fs::path(p).is_relative() && fs::exists(fs::path(config_dir) / p))
-    return (fs::path(config_dir) / p).string();
-  throw std::runtime_error(p + ": not found (" + key + (config_dir.empty() ? "" : "; also tried in " + config_dir) + ")");
-}
-
 fs::path mav0Of(const fs::path& p) {
   if (fs::is_directory(p / "mav0")) return p / "mav0";
   if (fs::is_directory(p / "cam0") && fs::is_directory(p / "imu0")) return p;
   return {};
 }
 
-ImuCalibration imuFrom(const DatasetConfig& cfg, const std::string& config_dir,
-                       const std::vector<std::string>& beside) {
+}  // namespace
+
+std::string resolveConfigPath(const std::string& p, const std::string& config_dir,
+                              const std::string& key) {
+  if (p.empty()) return "";
+  if (fs::exists(p)) return p;
+  if (!config_dir.empty() && fs::path(p).is_relative() && fs::exists(fs::path(config_dir) / p))
+    return (fs::path(config_dir) / p).string();
+  throw std::runtime_error(p + ": not found (" + key +
+                           (config_dir.empty() ? "" : "; also tried in " + config_dir) + ")");
+}
+
+ImuCalibration imuCalibrationFor(const DatasetConfig& cfg, const std::string& config_dir,
+                                 const std::vector<std::string>& beside) {
   ImuCalibration imu;
-  std::string path = resolve(cfg.imu_calibration, config_dir, "dataset.imu_calibration");
+  std::string path = resolveConfigPath(cfg.imu_calibration, config_dir, "dataset.imu_calibration");
   if (path.empty()) {
     for (const auto& b : beside)
       if (fs::is_regular_file(b)) {
@@ -43,17 +47,17 @@ ImuCalibration imuFrom(const DatasetConfig& cfg, const std::string& config_dir,
   return imu;
 }
 
-}  // namespace
-
 std::string detectDatasetFormat(const std::string& path) {
   const fs::path p(path);
   if (!fs::exists(p)) throw std::runtime_error(path + ": dataset not found");
   if (fs::is_regular_file(p)) {
     if (p.extension() == ".bag") return "rosbag";
-    throw std::runtime_error(path + ": a file that is not a .bag; datasets are ASL folders (EuRoC, "
+    throw std::runtime_error(path +
+                             ": a file that is not a .bag; datasets are ASL folders (EuRoC, "
                              "TUM-VI), 4Seasons recording folders or ROS 1 .bag files");
   }
-  if ((fs::is_regular_file(p / "times.txt") || fs::is_regular_file(p / "undistorted_images" / "times.txt")) &&
+  if ((fs::is_regular_file(p / "times.txt") ||
+       fs::is_regular_file(p / "undistorted_images" / "times.txt")) &&
       (fs::is_directory(p / "undistorted_images") || fs::is_directory(p / "distorted_images")))
     return "4seasons";
   const fs::path mav0 = mav0Of(p);
@@ -69,14 +73,15 @@ std::string detectDatasetFormat(const std::string& path) {
   for (const auto& e : fs::directory_iterator(p))
     if (e.is_regular_file() && e.path().extension() == ".bag") bag = e.path().string(), ++bags;
   if (bags == 1) return "rosbag";
-  throw std::runtime_error(path + ": not a dataset gvio knows (no mav0/ for EuRoC/TUM-VI, no "
+  throw std::runtime_error(path +
+                           ": not a dataset gvio knows (no mav0/ for EuRoC/TUM-VI, no "
                            "times.txt + undistorted_images/ for 4Seasons, no single .bag)");
 }
 
 std::unique_ptr<DatasetReader> openDataset(const std::string& path, const DatasetConfig& cfg,
                                            const std::string& config_dir) {
   const std::string format = cfg.format == "auto" ? detectDatasetFormat(path) : cfg.format;
-  const std::string calib = resolve(cfg.calibration, config_dir, "dataset.calibration");
+  const std::string calib = resolveConfigPath(cfg.calibration, config_dir, "dataset.calibration");
   if (format == "euroc" || format == "tumvi") {
     EurocReaderOptions o;
     o.stereo_tolerance_s = cfg.stereo_tolerance_s;
@@ -91,12 +96,15 @@ std::unique_ptr<DatasetReader> openDataset(const std::string& path, const Datase
       if (!chain.empty()) {
         RigCalibration rig;
         rig.stereo = readKalibrCamchain(chain);
-        rig.imu = imuFrom(cfg, config_dir, {(seq / "dso" / "imu_config.yaml").string(), (seq / "imu.yaml").string()});
-        rig.stereo = StereoCalibration(rig.stereo.cameraPtr(0), rig.stereo.cameraPtr(1), rig.stereo.T_b_c(0),
-                                       rig.stereo.T_b_c(1), 20.0);
+        rig.imu = imuCalibrationFor(
+            cfg, config_dir,
+            {(seq / "dso" / "imu_config.yaml").string(), (seq / "imu.yaml").string()});
+        rig.stereo = StereoCalibration(rig.stereo.cameraPtr(0), rig.stereo.cameraPtr(1),
+                                       rig.stereo.T_b_c(0), rig.stereo.T_b_c(1), 20.0);
         o.calibration = rig;
       } else if (mav0.empty() || !fs::is_regular_file(mav0 / "cam0" / "sensor.yaml")) {
-        throw std::runtime_error(path + ": TUM-VI calibration not found: the exported sequences carry "
+        throw std::runtime_error(path +
+                                 ": TUM-VI calibration not found: the exported sequences carry "
                                  "none; use --config configs/tumvi.yaml (512x512 Kalibr camchain) "
                                  "or set dataset.calibration=<camchain.yaml>");
       }
@@ -123,7 +131,7 @@ std::unique_ptr<DatasetReader> openDataset(const std::string& path, const Datase
     o.calibration_dir = calib;
     o.distorted = cfg.fourseasons_images == "distorted";
     o.stereo_tolerance_s = cfg.stereo_tolerance_s;
-    o.imu = imuFrom(cfg, config_dir, {});
+    o.imu = imuCalibrationFor(cfg, config_dir, {});
     return std::make_unique<FourSeasonsReader>(path, o);
   }
   if (format == "rosbag") {
@@ -137,13 +145,15 @@ std::unique_ptr<DatasetReader> openDataset(const std::string& path, const Datase
     for (const fs::path& c : {fs::path(bag.string() + ".camchain.yaml"), beside / "camchain.yaml"})
       if (chain.empty() && fs::is_regular_file(c)) chain = c.string();
     if (chain.empty()) {
-      throw std::runtime_error(bag.string() + ": a ROS bag carries no calibration: set dataset.calibration "
+      throw std::runtime_error(bag.string() +
+                               ": a ROS bag carries no calibration: set dataset.calibration "
                                "to a Kalibr camchain (configs/viode.yaml does for VIODE), or put "
                                "camchain.yaml beside the bag");
     }
     RigCalibration rig;
     rig.stereo = readKalibrCamchain(chain);
-    rig.imu = imuFrom(cfg, config_dir, {bag.string() + ".imu.yaml", (beside / "imu.yaml").string()});
+    rig.imu = imuCalibrationFor(cfg, config_dir,
+                                {bag.string() + ".imu.yaml", (beside / "imu.yaml").string()});
     RosbagReaderOptions o;
     o.cam0_topic = cfg.cam0_topic;
     o.cam1_topic = cfg.cam1_topic;
@@ -152,7 +162,8 @@ std::unique_ptr<DatasetReader> openDataset(const std::string& path, const Datase
     o.stereo_tolerance_s = cfg.stereo_tolerance_s;
     return std::make_unique<RosbagReader>(bag.string(), rig, o);
   }
-  throw std::runtime_error("dataset.format '" + format + "' is not one of euroc, tumvi, 4seasons, rosbag");
+  throw std::runtime_error("dataset.format '" + format +
+                           "' is not one of euroc, tumvi, 4seasons, rosbag");
 }
 
 }  // namespace gvio

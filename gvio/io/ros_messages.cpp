@@ -68,10 +68,7 @@ std::string decodeImu(const sensor_msgs::Imu& m, ImuSample* s) {
   s->t = static_cast<TimeNs>(m.header.stamp.toNSec());
   s->gyro = Vec3(m.angular_velocity.x, m.angular_velocity.y, m.angular_velocity.z);
   s->accel = Vec3(m.linear_acceleration.x, m.linear_acceleration.y, m.linear_acceleration.z);
-  if (!s->gyro.allFinite() || !s->accel.allFinite()) return "with NaN/inf values";
-  if (!imuPlausible(s->gyro, s->accel))
-    return "with implausible values (|w| > 1000 rad/s or |a| > 10000 m/s^2)";
-  return "";
+  return imuSampleProblem(*s);
 }
 
 }  // namespace gvio::ros_msgs

@@ -70,13 +70,10 @@ std::string LiveSource::pushImu(const ImuSample& s) {
   std::lock_guard<std::mutex> lock(mutex_);
   ++stats_.imu_received;
   std::string why;
-  if (!s.gyro.allFinite() || !s.accel.allFinite()) {
-    why = reject("IMU: samples with NaN/inf values dropped",
-                 "stamp " + std::to_string(nsToSec(s.t)) + " s");
-  } else if (!imuPlausible(s.gyro, s.accel)) {
-    why = reject(
-        "IMU: samples with implausible values (|w| > 1000 rad/s or |a| > 10000 m/s^2) dropped",
-        "stamp " + std::to_string(nsToSec(s.t)) + " s");
+  const std::string bad = imuSampleProblem(s);
+  if (!bad.empty()) {
+    why =
+        reject("IMU: samples " + bad + " dropped", "stamp " + std::to_string(nsToSec(s.t)) + " s");
   } else if (admitStamp(kImu, s.t, &why)) {
     imu_.push_back(s);
     if (imu_.size() > opt_.max_pending_imu) {

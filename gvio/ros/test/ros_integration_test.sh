@@ -106,8 +106,8 @@ stop() {  # stop PID: SIGINT, wait for the exit; prints the exit code
   kill -0 "$1" 2>/dev/null && fail "pid $1 did not stop within 60 s of SIGINT"
   wait "$1"
 }
-wait_idle() {  # the node has processed what was played: its frame count stops changing
-  sleep 2
+wait_idle() {  # time for the node to finish what was played (at most max_pending_frames +
+  sleep 2     # pipeline.queue_capacity frames, ~0.2 s of work; the accounting checks the rest)
 }
 
 echo "== 1x: odometry, bad inputs, Ctrl-C"
