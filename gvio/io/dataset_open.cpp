@@ -96,15 +96,12 @@ std::unique_ptr<DatasetReader> openDataset(const std::string& path, const Datase
       if (!chain.empty()) {
         RigCalibration rig;
         rig.stereo = readKalibrCamchain(chain);
-        rig.imu = imuCalibrationFor(
-            cfg, config_dir,
-            {(seq / "dso" / "imu_config.yaml").string(), (seq / "imu.yaml").string()});
-        rig.stereo = StereoCalibration(rig.stereo.cameraPtr(0), rig.stereo.cameraPtr(1),
-                                       rig.stereo.T_b_c(0), rig.stereo.T_b_c(1), 20.0);
+        rig.imu = imuCalibrationFor(cfg, config_dir, {(seq / "dso" / "imu_config.yaml").string(), (seq / "imu.yaml").string()});
+        rig.stereo = StereoCalibration(rig.stereo.cameraPtr(0), rig.stereo.cameraPtr(1), rig.stereo.T_b_c(0),
+                                       rig.stereo.T_b_c(1), 20.0);
         o.calibration = rig;
       } else if (mav0.empty() || !fs::is_regular_file(mav0 / "cam0" / "sensor.yaml")) {
-        throw std::runtime_error(path +
-                                 ": TUM-VI calibration not found: the exported sequences carry "
+        throw std::runtime_error(path + ": TUM-VI calibration not found: the exported sequences carry "
                                  "none; use --config configs/tumvi.yaml (512x512 Kalibr camchain) "
                                  "or set dataset.calibration=<camchain.yaml>");
       }
@@ -145,15 +142,13 @@ std::unique_ptr<DatasetReader> openDataset(const std::string& path, const Datase
     for (const fs::path& c : {fs::path(bag.string() + ".camchain.yaml"), beside / "camchain.yaml"})
       if (chain.empty() && fs::is_regular_file(c)) chain = c.string();
     if (chain.empty()) {
-      throw std::runtime_error(bag.string() +
-                               ": a ROS bag carries no calibration: set dataset.calibration "
+      throw std::runtime_error(bag.string() + ": a ROS bag carries no calibration: set dataset.calibration "
                                "to a Kalibr camchain (configs/viode.yaml does for VIODE), or put "
                                "camchain.yaml beside the bag");
     }
     RigCalibration rig;
     rig.stereo = readKalibrCamchain(chain);
-    rig.imu = imuCalibrationFor(cfg, config_dir,
-                                {bag.string() + ".imu.yaml", (beside / "imu.yaml").string()});
+    rig.imu = imuCalibrationFor(cfg, config_dir, {bag.string() + ".imu.yaml", (beside / "imu.yaml").string()});
     RosbagReaderOptions o;
     o.cam0_topic = cfg.cam0_topic;
     o.cam1_topic = cfg.cam1_topic;
@@ -162,8 +157,7 @@ std::unique_ptr<DatasetReader> openDataset(const std::string& path, const Datase
     o.stereo_tolerance_s = cfg.stereo_tolerance_s;
     return std::make_unique<RosbagReader>(bag.string(), rig, o);
   }
-  throw std::runtime_error("dataset.format '" + format +
-                           "' is not one of euroc, tumvi, 4seasons, rosbag");
+  throw std::runtime_error("dataset.format '" + format + "' is not one of euroc, tumvi, 4seasons, rosbag");
 }
 
 }  // namespace gvio
